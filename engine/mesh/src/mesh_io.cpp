@@ -1,0 +1,1 @@
+#include "coab/mesh/mesh_io.h"

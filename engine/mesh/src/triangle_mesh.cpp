@@ -1,0 +1,1 @@
+#include "coab/mesh/triangle_mesh.h"

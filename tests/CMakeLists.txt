@@ -1,0 +1,53 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Test data committed in the repository (small hand-made meshes and the crafted bad-file corpus).
+set(COAB_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
+
+# coab_add_test(<target> LABEL <cpu|gpu|slow> [ENVIRONMENT var=value...] SOURCES ... LIBS ...)
+# Every test of a gpu-labelled target runs with Vulkan validation on: a validation message fails it.
+function(coab_add_test target)
+  cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS;ENVIRONMENT" ${ARGN})
+  add_executable(${target} ${ARG_SOURCES})
+  target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock
+                                          coab_warnings)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${target} PRIVATE
+    COAB_TEST_DATA_DIR="${COAB_TEST_DATA_DIR}"
+    COAB_CLI_PATH="$<TARGET_FILE:coabstract>")
+  gtest_discover_tests(${target}
+    DISCOVERY_MODE PRE_TEST
+    DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS "${ARG_LABEL}" ENVIRONMENT "${ARG_ENVIRONMENT}")
+endfunction()
+
+coab_add_test(coab_mesh_tests LABEL cpu
+  SOURCES
+    mesh/test_format_detect.cpp
+    mesh/test_gltf_reader.cpp
+    mesh/test_obj_reader.cpp
+    mesh/test_off_reader.cpp
+    mesh/test_ply_reader.cpp
+    mesh/test_stl_reader.cpp
+    mesh/test_triangle_mesh.cpp
+  LIBS coab_mesh)
+
+coab_add_test(coab_data_tests LABEL slow
+  SOURCES mesh/test_dev_collections.cpp
+  LIBS coab_mesh)
+
+coab_add_test(coab_cli_tests LABEL cpu
+  SOURCES host/test_cli.cpp
+  LIBS coab_core nlohmann_json::nlohmann_json)
+add_dependencies(coab_cli_tests coabstract)
+
+coab_add_test(coab_gpu_tests LABEL gpu
+  ENVIRONMENT COAB_VULKAN_VALIDATION=1
+  SOURCES
+    gpu/test_gpu_runtime.cpp
+    gpu/test_mesh_reduce.cpp
+  LIBS coab_gpu coab_mesh)
+
+if(COAB_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
