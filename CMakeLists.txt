@@ -22,6 +22,10 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(Warnings)
 include(Sanitizers)
 include(Shaders)
+if(COAB_BUILD_FUZZERS)
+  # Instrument every library for coverage-guided fuzzing; fuzz targets link -fsanitize=fuzzer.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # Dependencies: all from Debian packages (see scripts/setup.sh for the package names).
 find_package(Threads REQUIRED)
@@ -42,4 +46,7 @@ add_subdirectory(host)
 if(COAB_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(COAB_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()

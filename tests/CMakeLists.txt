@@ -47,7 +47,3 @@ coab_add_test(coab_gpu_tests LABEL gpu
     gpu/test_gpu_runtime.cpp
     gpu/test_mesh_reduce.cpp
   LIBS coab_gpu coab_mesh)
-
-if(COAB_BUILD_FUZZERS)
-  add_subdirectory(fuzz)
-endif()
