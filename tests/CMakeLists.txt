@@ -21,6 +21,10 @@ function(coab_add_test target)
     PROPERTIES LABELS "${ARG_LABEL}" ENVIRONMENT "${ARG_ENVIRONMENT}")
 endfunction()
 
+coab_add_test(coab_core_tests LABEL cpu
+  SOURCES core/test_file_io.cpp
+  LIBS coab_core)
+
 coab_add_test(coab_mesh_tests LABEL cpu
   SOURCES
     mesh/test_format_detect.cpp
