@@ -24,9 +24,10 @@ struct CliRun {
   }
 };
 
-CliRun runCli(const std::string& args, bool merge_stderr = true) {
-  const std::string cmd =
-      std::string("'") + COAB_CLI_PATH + "' " + args + (merge_stderr ? " 2>&1" : " 2>/dev/null");
+// Runs the program with `args` (shell syntax), optionally after environment assignments `env`.
+CliRun runCli(const std::string& args, bool merge_stderr = true, const std::string& env = "") {
+  const std::string cmd = env + " '" + COAB_CLI_PATH + "' " + args +
+                          (merge_stderr ? " 2>&1" : " 2>/dev/null");
   CliRun run;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return run;
@@ -90,6 +91,31 @@ TEST(Cli, HelpOnEachCommand) {
     EXPECT_EQ(run.exit_code, 0) << cmd;
     EXPECT_THAT(run.output, testing::HasSubstr("Usage")) << cmd;
   }
+}
+
+TEST(Cli, DevicesJson) {
+  const CliRun run = runCli("devices --json", /*merge_stderr=*/false);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const nlohmann::json j = nlohmann::json::parse(run.lastLine());
+  ASSERT_TRUE(j.contains("devices"));
+  ASSERT_TRUE(j.contains("selected"));
+  // Where a usable device is listed, the engine selects one of the listed devices.
+  bool any_usable = false;
+  for (const auto& d : j["devices"]) any_usable = any_usable || d["usable"].get<bool>();
+  if (any_usable) {
+    ASSERT_TRUE(j["selected"].is_string());
+  }
+}
+
+TEST(Cli, NoVulkanDriverIsNotAnError) {
+  // With the loader pointed at a driver manifest that does not exist there is no device: the
+  // program says so and exits 0, because the engine falls back to its CPU paths.
+  const CliRun none = runCli("devices", /*merge_stderr=*/true,
+                             "VK_ICD_FILENAMES=/nonexistent/icd.json "
+                             "VK_DRIVER_FILES=/nonexistent/icd.json");
+  EXPECT_EQ(none.exit_code, 0) << none.output;
+  EXPECT_THAT(none.output, testing::HasSubstr("selected: none"));
+  EXPECT_THAT(none.output, testing::HasSubstr("CPU paths"));
 }
 
 }  // namespace
