@@ -62,33 +62,6 @@ constexpr std::uint32_t kGlbMagic = 0x46546C67u;   // "glTF" read as a little-en
 constexpr std::uint32_t kChunkJson = 0x4E4F534Au;  // "JSON"
 constexpr std::uint32_t kChunkBin = 0x004E4942u;   // "BIN\0"
 
-// Collects non-fatal oddities by kind: one warning per kind, "<kind>: <count> (first at <where>)".
-class WarningTally {
- public:
-  void add(const std::string& kind, const std::string& where) {
-    for (Entry& e : entries_) {
-      if (e.kind == kind) {
-        ++e.count;
-        return;
-      }
-    }
-    entries_.push_back({kind, where, 1});
-  }
-  void appendTo(std::vector<std::string>* out) const {
-    for (const Entry& e : entries_) {
-      out->push_back(e.kind + ": " + std::to_string(e.count) + " (first at " + e.where + ")");
-    }
-  }
-
- private:
-  struct Entry {
-    std::string kind;
-    std::string where;
-    std::uint64_t count;
-  };
-  std::vector<Entry> entries_;
-};
-
 Error parseError(std::string message) {
   return makeError(ErrorCode::kParseError, std::move(message));
 }

@@ -54,33 +54,6 @@ bool isDigit(char c) {
   return c >= '0' && c <= '9';
 }
 
-// Collects non-fatal oddities by kind: one warning per kind, "<kind>: <count> (first at <where>)".
-class WarningTally {
- public:
-  void add(const std::string& kind, const std::string& where) {
-    for (Entry& e : entries_) {
-      if (e.kind == kind) {
-        ++e.count;
-        return;
-      }
-    }
-    entries_.push_back({kind, where, 1});
-  }
-  void appendTo(std::vector<std::string>* out) const {
-    for (const Entry& e : entries_) {
-      out->push_back(e.kind + ": " + std::to_string(e.count) + " (first at " + e.where + ")");
-    }
-  }
-
- private:
-  struct Entry {
-    std::string kind;
-    std::string where;
-    std::uint64_t count;
-  };
-  std::vector<Entry> entries_;
-};
-
 std::string atLine(std::size_t line) {
   return "line " + std::to_string(line);
 }

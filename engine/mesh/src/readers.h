@@ -8,7 +8,9 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <string_view>
+#include <vector>
 
 #include "coab/core/result.h"
 #include "coab/mesh/mesh_io.h"
@@ -35,5 +37,33 @@ inline void appendFan(RawMesh& mesh, std::size_t count, IndexAt index_at) {
     mesh.triangles.push_back({index_at(0), index_at(k), index_at(k + 1)});
   }
 }
+
+// Collects non-fatal oddities by kind, so a file with a million bad faces gives one line, not a
+// million: appendTo writes one warning per kind, "<kind>: <count> (first at <where>)".
+class WarningTally {
+ public:
+  void add(const std::string& kind, const std::string& where) {
+    for (Entry& e : entries_) {
+      if (e.kind == kind) {
+        ++e.count;
+        return;
+      }
+    }
+    entries_.push_back({kind, where, 1});
+  }
+  void appendTo(std::vector<std::string>* out) const {
+    for (const Entry& e : entries_) {
+      out->push_back(e.kind + ": " + std::to_string(e.count) + " (first at " + e.where + ")");
+    }
+  }
+
+ private:
+  struct Entry {
+    std::string kind;
+    std::string where;
+    std::uint64_t count;
+  };
+  std::vector<Entry> entries_;
+};
 
 }  // namespace coab::mesh::detail
