@@ -10,7 +10,8 @@ BUILD="$ROOT/build/fuzz"
 command -v clang++ >/dev/null || { echo "fuzz.sh: needs clang (apt-get install clang libclang-rt-14-dev)" >&2; exit 1; }
 CC=clang CXX=clang++ cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCOAB_BUILD_FUZZERS=ON -DCOAB_SANITIZE=ON -DCOAB_BUILD_TESTS=OFF >/dev/null
-ninja -C "$BUILD" $(printf 'fuzz_%s ' "${TARGETS[@]}") | grep -v '^\[' || true
+ninja -C "$BUILD" $(printf 'fuzz_%s ' "${TARGETS[@]}") >"$BUILD/build.log" 2>&1 ||
+  { tail -30 "$BUILD/build.log"; echo "fuzz.sh: build failed" >&2; exit 1; }
 for t in "${TARGETS[@]}"; do
   corpus="$BUILD/corpus/$t"; mkdir -p "$corpus"
   seeds=()

@@ -9,6 +9,7 @@
 #include "coab/mesh/mesh_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using coab::Result;
   using namespace coab::mesh;
   LoadOptions options;
   options.max_file_bytes = 1 << 20;
