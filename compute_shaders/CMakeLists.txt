@@ -1,8 +1,11 @@
-# GLSL compute kernels. Headers under include/ are shared with C++ (see include/coab_shared.h).
+# GLSL compute kernels. Headers under include/coab_shaders/ are shared with C++ (see
+# include/coab_shaders/shared.h); test_*.comp are the GPU runtime's test kernels.
 coab_add_shader_library(coab_shaders
   INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/include
   SOURCES
     mesh_reduce.comp
+    mesh_reduce_combine.comp
+    test_scale_offset.comp
 )
 # C++ sources include the shared headers as <coab_shaders/...>.
 add_library(coab_shader_interface INTERFACE)

@@ -24,7 +24,6 @@ if [[ $SANITIZE -eq 1 ]]; then
   echo "== AddressSanitizer + UndefinedBehaviorSanitizer build: tests"
   "$ROOT/scripts/setup.sh" --build-dir "$ROOT/build/asan" --type RelWithDebInfo --sanitize
   export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"
-  export LSAN_OPTIONS="suppressions=$ROOT/tests/lsan.supp"
   export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
   ctest --test-dir "$ROOT/build/asan" --output-on-failure -j "$JOBS"
 fi

@@ -8,6 +8,10 @@ set(COAB_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 # Every test of a gpu-labelled target runs with Vulkan validation on: a validation message fails it.
 function(coab_add_test target)
   cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS;ENVIRONMENT" ${ARGN})
+  if(ARG_LABEL STREQUAL "gpu")
+    # Pins the validation layer and names its own leaks for LeakSanitizer (see the file).
+    list(APPEND ARG_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/gpu/gpu_test_support.cpp)
+  endif()
   add_executable(${target} ${ARG_SOURCES})
   target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock
                                           coab_warnings)
@@ -51,3 +55,4 @@ coab_add_test(coab_gpu_tests LABEL gpu
     gpu/test_gpu_runtime.cpp
     gpu/test_mesh_reduce.cpp
   LIBS coab_gpu coab_mesh)
+

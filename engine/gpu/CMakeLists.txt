@@ -1,7 +1,16 @@
+# coab_gpu: the Vulkan compute runtime (context, buffers, pipelines, command batches) and the
+# kernels' host drivers. Public headers (include/coab/gpu/) show no Vulkan type; src/vk_state.h
+# holds the handles. The shared C++/GLSL interface headers (coab_shader_interface) are public so
+# that tests and later kernels' callers use the same push-constant and record layouts.
 add_library(coab_gpu
-  src/placeholder.cpp
+  src/buffer.cpp
+  src/command_batch.cpp
+  src/context.cpp
+  src/mesh_reduce.cpp
+  src/pipeline.cpp
+  src/vk_common.cpp
 )
 target_include_directories(coab_gpu PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(coab_gpu
-  PUBLIC coab_mesh coab_core
-  PRIVATE coab_warnings coab_shaders coab_shader_interface Vulkan::Vulkan)
+  PUBLIC coab_mesh coab_core coab_shader_interface
+  PRIVATE coab_warnings coab_shaders Vulkan::Vulkan)
