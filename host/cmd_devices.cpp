@@ -55,8 +55,7 @@ int runDevices(bool json) {
       std::printf("%s  [%s, Vulkan %s, %s %s]%s%s\n", d.name.c_str(),
                   std::string(gpu::deviceTypeName(d.type)).c_str(),
                   gpu::apiVersionString(d.api_version).c_str(), d.driver_name.c_str(),
-                  d.driver_info.c_str(), d.usable ? "" : "  unusable: ",
-                  d.unusable_reason.c_str());
+                  d.driver_info.c_str(), d.usable ? "" : "  unusable: ", d.unusable_reason.c_str());
     }
   }
   if (context.ok()) {

@@ -25,6 +25,19 @@ function(coab_add_test target)
     PROPERTIES LABELS "${ARG_LABEL}" ENVIRONMENT "${ARG_ENVIRONMENT}")
 endfunction()
 
+# Formatting: every C++ and shared GLSL-C++ header follows the committed .clang-format.
+find_program(CLANG_FORMAT clang-format)
+if(CLANG_FORMAT)
+  file(GLOB_RECURSE COAB_FORMATTED_SOURCES CONFIGURE_DEPENDS
+    ${PROJECT_SOURCE_DIR}/engine/*.cpp ${PROJECT_SOURCE_DIR}/engine/*.h
+    ${PROJECT_SOURCE_DIR}/host/*.cpp ${PROJECT_SOURCE_DIR}/host/*.h
+    ${PROJECT_SOURCE_DIR}/tests/*.cpp ${PROJECT_SOURCE_DIR}/tests/*.h
+    ${PROJECT_SOURCE_DIR}/compute_shaders/include/*.h)
+  list(FILTER COAB_FORMATTED_SOURCES EXCLUDE REGEX "/tests/data/")
+  add_test(NAME clang_format COMMAND ${CLANG_FORMAT} --dry-run --Werror ${COAB_FORMATTED_SOURCES})
+  set_tests_properties(clang_format PROPERTIES LABELS cpu)
+endif()
+
 coab_add_test(coab_core_tests LABEL cpu
   SOURCES core/test_file_io.cpp
   LIBS coab_core)

@@ -18,7 +18,8 @@ struct CliRun {
   std::string output;  // stdout and stderr together
   std::string lastLine() const {
     std::string s = output;
-    while (!s.empty() && s.back() == '\n') s.pop_back();
+    while (!s.empty() && s.back() == '\n')
+      s.pop_back();
     const std::size_t nl = s.rfind('\n');
     return nl == std::string::npos ? s : s.substr(nl + 1);
   }
@@ -26,14 +27,15 @@ struct CliRun {
 
 // Runs the program with `args` (shell syntax), optionally after environment assignments `env`.
 CliRun runCli(const std::string& args, bool merge_stderr = true, const std::string& env = "") {
-  const std::string cmd = env + " '" + COAB_CLI_PATH + "' " + args +
-                          (merge_stderr ? " 2>&1" : " 2>/dev/null");
+  const std::string cmd =
+      env + " '" + COAB_CLI_PATH + "' " + args + (merge_stderr ? " 2>&1" : " 2>/dev/null");
   CliRun run;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return run;
   std::array<char, 4096> buf;
   std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) run.output.append(buf.data(), n);
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0)
+    run.output.append(buf.data(), n);
   const int status = pclose(pipe);
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return run;
@@ -79,9 +81,9 @@ TEST(Cli, MalformedFileIsBadInputNamingIt) {
 }
 
 TEST(Cli, UsageErrors) {
-  EXPECT_EQ(runCli("").exit_code, 2);                    // no subcommand
-  EXPECT_EQ(runCli("info").exit_code, 2);                // missing path
-  EXPECT_EQ(runCli("frobnicate").exit_code, 2);          // unknown subcommand
+  EXPECT_EQ(runCli("").exit_code, 2);            // no subcommand
+  EXPECT_EQ(runCli("info").exit_code, 2);        // missing path
+  EXPECT_EQ(runCli("frobnicate").exit_code, 2);  // unknown subcommand
   EXPECT_EQ(runCli("info --no-such-flag x").exit_code, 2);
 }
 
@@ -101,7 +103,8 @@ TEST(Cli, DevicesJson) {
   ASSERT_TRUE(j.contains("selected"));
   // Where a usable device is listed, the engine selects one of the listed devices.
   bool any_usable = false;
-  for (const auto& d : j["devices"]) any_usable = any_usable || d["usable"].get<bool>();
+  for (const auto& d : j["devices"])
+    any_usable = any_usable || d["usable"].get<bool>();
   if (any_usable) {
     ASSERT_TRUE(j["selected"].is_string());
   }

@@ -15,7 +15,8 @@ namespace {
 std::string binaryStl(const std::string& header, std::uint32_t n) {
   std::string bytes(84 + 50 * static_cast<std::size_t>(n), '\0');
   std::memcpy(bytes.data(), header.data(), std::min<std::size_t>(header.size(), 80));
-  for (int b = 0; b < 4; ++b) bytes[80 + b] = static_cast<char>((n >> (8 * b)) & 0xff);
+  for (int b = 0; b < 4; ++b)
+    bytes[80 + b] = static_cast<char>((n >> (8 * b)) & 0xff);
   return bytes;
 }
 

@@ -26,8 +26,7 @@ TEST(MixedVoronoi, RightTriangle) {
   // applies. At the right-angle corner: (|e|^2 cot 45 + |e|^2 cot 45) / 8 = (1 + 1) / 8 = 1/4.
   // At each 45-degree corner: (|hyp|^2 cot 90 + |leg|^2 cot 45) / 8 = (0 + 1) / 8 = 1/8.
   // They sum to the area 1/2 (the circumcenter lies on the hypotenuse).
-  const std::vector<double> a =
-      mixedVoronoiAreas({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}});
+  const std::vector<double> a = mixedVoronoiAreas({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}});
   ASSERT_EQ(a.size(), 3u);
   EXPECT_NEAR(a[0], 0.25, 1e-15);
   EXPECT_NEAR(a[1], 0.125, 1e-15);
@@ -37,15 +36,18 @@ TEST(MixedVoronoi, RightTriangle) {
 TEST(MixedVoronoi, EquilateralSplitsEvenly) {
   // By symmetry each corner of an equilateral triangle gets a third of its area sqrt(3)/4.
   const float h = std::sqrt(3.0f) / 2.0f;
-  const std::vector<double> a = mixedVoronoiAreas({{0, 0, 0}, {1, 0, 0}, {0.5f, h, 0}}, {{0, 1, 2}});
+  const std::vector<double> a =
+      mixedVoronoiAreas({{0, 0, 0}, {1, 0, 0}, {0.5f, h, 0}}, {{0, 1, 2}});
   const double third = std::sqrt(3.0) / 12.0;
-  for (double v : a) EXPECT_NEAR(v, third, 1e-7);
+  for (double v : a)
+    EXPECT_NEAR(v, third, 1e-7);
 }
 
 TEST(MixedVoronoi, ObtuseTriangleUsesHalfAndQuarters) {
   // Base 4, apex height 0.5: the apex angle is 2 atan(2 / 0.5) > 90 degrees, so Meyer et al.'s
   // mixed rule gives area/2 to the apex and area/4 to the base corners; area = 4 * 0.5 / 2 = 1.
-  const std::vector<double> a = mixedVoronoiAreas({{0, 0, 0}, {4, 0, 0}, {2, 0.5f, 0}}, {{0, 1, 2}});
+  const std::vector<double> a =
+      mixedVoronoiAreas({{0, 0, 0}, {4, 0, 0}, {2, 0.5f, 0}}, {{0, 1, 2}});
   EXPECT_DOUBLE_EQ(a[0], 0.25);
   EXPECT_DOUBLE_EQ(a[1], 0.25);
   EXPECT_DOUBLE_EQ(a[2], 0.5);
@@ -54,9 +56,11 @@ TEST(MixedVoronoi, ObtuseTriangleUsesHalfAndQuarters) {
 TEST(BuildTriangleMesh, CubeAreaBoxAndNormalizedAreas) {
   // A closed cube of side 2 centered at the origin: area 6 * 4 = 24, box [-1, 1]^3.
   std::vector<glm::vec3> p;
-  for (int i = 0; i < 8; ++i) p.push_back({i & 1 ? 1.f : -1.f, i & 2 ? 1.f : -1.f, i & 4 ? 1.f : -1.f});
-  const std::vector<glm::uvec3> t = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                                     {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  for (int i = 0; i < 8; ++i)
+    p.push_back({i & 1 ? 1.f : -1.f, i & 2 ? 1.f : -1.f, i & 4 ? 1.f : -1.f});
+  const std::vector<glm::uvec3> t = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6},
+                                     {0, 1, 4}, {1, 5, 4}, {2, 6, 3}, {3, 6, 7},
+                                     {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
   BuildStats stats;
   Result<TriangleMesh> m = buildTriangleMesh(makeRaw(p, t), &stats);
   ASSERT_TRUE(m.ok()) << m.error().message;
@@ -80,8 +84,8 @@ TEST(BuildTriangleMesh, CubeAreaBoxAndNormalizedAreas) {
 TEST(BuildTriangleMesh, NormalsAreAreaWeighted) {
   // Vertex 0 is shared by a triangle in the xy plane (normal +z, area 2) and one in the xz plane
   // (normal -y, area 0.5), so its normal is (0, -0.5, 2) normalized.
-  const RawMesh raw = makeRaw({{0, 0, 0}, {2, 0, 0}, {0, 2, 0}, {1, 0, 0}, {0, 0, 1}},
-                              {{0, 1, 2}, {0, 3, 4}});
+  const RawMesh raw =
+      makeRaw({{0, 0, 0}, {2, 0, 0}, {0, 2, 0}, {1, 0, 0}, {0, 0, 1}}, {{0, 1, 2}, {0, 3, 4}});
   Result<TriangleMesh> m = buildTriangleMesh(raw);
   ASSERT_TRUE(m.ok());
   const glm::vec3 expected = glm::normalize(glm::vec3(0, -0.5f, 2));
@@ -133,8 +137,8 @@ TEST(BuildTriangleMesh, RejectsBadInput) {
   EXPECT_EQ(range.error().code, ErrorCode::kParseError);
   EXPECT_THAT(range.error().message, testing::HasSubstr("out of range"));
 
-  Result<TriangleMesh> nan = buildTriangleMesh(
-      makeRaw({{0, 0, 0}, {1, 0, 0}, {0, NAN, 0}}, {{0, 1, 2}}));
+  Result<TriangleMesh> nan =
+      buildTriangleMesh(makeRaw({{0, 0, 0}, {1, 0, 0}, {0, NAN, 0}}, {{0, 1, 2}}));
   ASSERT_FALSE(nan.ok());
   EXPECT_THAT(nan.error().message, testing::HasSubstr("non-finite"));
 }
@@ -146,8 +150,10 @@ TEST(BuildTriangleMesh, RandomSoupInvariants) {
   std::uniform_real_distribution<float> coord(-10.f, 10.f);
   std::uniform_int_distribution<unsigned> pick(0, 199);
   RawMesh raw;
-  for (int i = 0; i < 200; ++i) raw.positions.push_back({coord(rng), coord(rng), coord(rng)});
-  for (int i = 0; i < 300; ++i) raw.triangles.push_back({pick(rng), pick(rng), pick(rng)});
+  for (int i = 0; i < 200; ++i)
+    raw.positions.push_back({coord(rng), coord(rng), coord(rng)});
+  for (int i = 0; i < 300; ++i)
+    raw.triangles.push_back({pick(rng), pick(rng), pick(rng)});
   Result<TriangleMesh> m = buildTriangleMesh(raw);
   ASSERT_TRUE(m.ok());
   double sum = 0.0;

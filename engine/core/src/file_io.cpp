@@ -22,7 +22,8 @@ Result<std::string> readFile(const fs::path& path, std::uint64_t max_bytes) {
     return makeError(ErrorCode::kIoError, path.string() + ": not a regular file");
   }
   const std::uintmax_t size = fs::file_size(path, ec);
-  if (ec) return makeError(ErrorCode::kIoError, path.string() + ": cannot read size: " + ec.message());
+  if (ec)
+    return makeError(ErrorCode::kIoError, path.string() + ": cannot read size: " + ec.message());
   if (size > max_bytes) {
     return makeError(ErrorCode::kLimitExceeded,
                      path.string() + ": file is " + std::to_string(size) +
@@ -33,7 +34,8 @@ Result<std::string> readFile(const fs::path& path, std::uint64_t max_bytes) {
   std::string bytes(static_cast<std::size_t>(size), '\0');
   in.read(bytes.data(), static_cast<std::streamsize>(size));
   if (in.gcount() != static_cast<std::streamsize>(size)) {
-    return makeError(ErrorCode::kIoError, path.string() + ": short read (file changed while reading?)");
+    return makeError(ErrorCode::kIoError,
+                     path.string() + ": short read (file changed while reading?)");
   }
   return bytes;
 }
@@ -59,7 +61,8 @@ Status writeFileAtomic(const fs::path& path, std::string_view bytes) {
   if (ec) {
     std::error_code ignored;
     fs::remove(tmp, ignored);
-    return makeError(ErrorCode::kIoError, path.string() + ": cannot rename into place: " + ec.message());
+    return makeError(ErrorCode::kIoError,
+                     path.string() + ": cannot rename into place: " + ec.message());
   }
   return Status::Ok();
 }
@@ -67,7 +70,8 @@ Status writeFileAtomic(const fs::path& path, std::string_view bytes) {
 std::string lowerExtension(const fs::path& path) {
   std::string ext = path.extension().string();
   if (!ext.empty() && ext[0] == '.') ext.erase(0, 1);
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (char& c : ext)
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return ext;
 }
 

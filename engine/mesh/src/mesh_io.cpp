@@ -18,12 +18,18 @@ namespace fs = std::filesystem;
 
 std::string_view formatName(MeshFormat format) {
   switch (format) {
-    case MeshFormat::kObj: return "obj";
-    case MeshFormat::kGltf: return "gltf";
-    case MeshFormat::kGlb: return "glb";
-    case MeshFormat::kPly: return "ply";
-    case MeshFormat::kOff: return "off";
-    case MeshFormat::kStl: return "stl";
+    case MeshFormat::kObj:
+      return "obj";
+    case MeshFormat::kGltf:
+      return "gltf";
+    case MeshFormat::kGlb:
+      return "glb";
+    case MeshFormat::kPly:
+      return "ply";
+    case MeshFormat::kOff:
+      return "off";
+    case MeshFormat::kStl:
+      return "stl";
   }
   return "unknown";
 }
@@ -31,7 +37,8 @@ std::string_view formatName(MeshFormat format) {
 std::optional<MeshFormat> formatFromName(std::string_view name) {
   std::string lower(name);
   if (!lower.empty() && lower[0] == '.') lower.erase(0, 1);
-  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (char& c : lower)
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   static constexpr std::array<MeshFormat, 6> kAll = {MeshFormat::kObj, MeshFormat::kGltf,
                                                      MeshFormat::kGlb, MeshFormat::kPly,
                                                      MeshFormat::kOff, MeshFormat::kStl};
@@ -51,7 +58,8 @@ bool startsWith(std::string_view s, std::string_view prefix) {
 std::string_view skipLeadingSpace(std::string_view s) {
   if (startsWith(s, "\xEF\xBB\xBF")) s.remove_prefix(3);
   std::size_t i = 0;
-  while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i]))) ++i;
+  while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i])))
+    ++i;
   return s.substr(i);
 }
 
@@ -77,7 +85,8 @@ bool looksLikeOff(std::string_view text) {
 bool binaryStlSizeMatches(std::string_view bytes) {
   if (bytes.size() < 84) return false;
   std::uint32_t n = 0;
-  for (int b = 3; b >= 0; --b) n = (n << 8) | static_cast<unsigned char>(bytes[80 + b]);
+  for (int b = 3; b >= 0; --b)
+    n = (n << 8) | static_cast<unsigned char>(bytes[80 + b]);
   return bytes.size() == 84 + 50 * static_cast<std::uint64_t>(n);
 }
 
@@ -95,7 +104,8 @@ bool looksBinary(std::string_view bytes) {
 bool looksLikeObj(std::string_view text) {
   // Scan the first few non-empty lines: OBJ lines start with a known keyword or '#'.
   static constexpr std::array<std::string_view, 14> kKeywords = {
-      "v ", "vt ", "vn ", "vp ", "f ", "g ", "o ", "s ", "l ", "p ", "mtllib ", "usemtl ", "v\t", "f\t"};
+      "v ", "vt ", "vn ", "vp ",     "f ",      "g ",  "o ",
+      "s ", "l ",  "p ",  "mtllib ", "usemtl ", "v\t", "f\t"};
   std::size_t pos = 0;
   int examined = 0;
   while (pos < text.size() && examined < 32) {
@@ -136,14 +146,21 @@ std::optional<MeshFormat> detectFormat(std::string_view bytes, std::string_view 
 
 namespace {
 
-Result<RawMesh> dispatch(std::string_view bytes, MeshFormat format, const detail::ReadContext& ctx) {
+Result<RawMesh> dispatch(std::string_view bytes, MeshFormat format,
+                         const detail::ReadContext& ctx) {
   switch (format) {
-    case MeshFormat::kObj: return detail::readObj(bytes, ctx);
-    case MeshFormat::kGltf: return detail::readGltf(bytes, ctx, /*binary=*/false);
-    case MeshFormat::kGlb: return detail::readGltf(bytes, ctx, /*binary=*/true);
-    case MeshFormat::kPly: return detail::readPly(bytes, ctx);
-    case MeshFormat::kOff: return detail::readOff(bytes, ctx);
-    case MeshFormat::kStl: return detail::readStl(bytes, ctx);
+    case MeshFormat::kObj:
+      return detail::readObj(bytes, ctx);
+    case MeshFormat::kGltf:
+      return detail::readGltf(bytes, ctx, /*binary=*/false);
+    case MeshFormat::kGlb:
+      return detail::readGltf(bytes, ctx, /*binary=*/true);
+    case MeshFormat::kPly:
+      return detail::readPly(bytes, ctx);
+    case MeshFormat::kOff:
+      return detail::readOff(bytes, ctx);
+    case MeshFormat::kStl:
+      return detail::readStl(bytes, ctx);
   }
   return makeError(ErrorCode::kInternal, "unknown format");
 }
@@ -166,11 +183,13 @@ Result<RawMesh> parseRawMesh(std::string_view bytes, std::string_view name,
     if (!format) {
       if (bytes.empty()) return makeError(ErrorCode::kEmpty, file + ": file is empty");
       return makeError(ErrorCode::kParseError,
-                       file + ": not a mesh file this program can read (no OBJ, glTF, GLB, PLY, "
-                              "OFF or STL signature found)");
+                       file +
+                           ": not a mesh file this program can read (no OBJ, glTF, GLB, PLY, "
+                           "OFF or STL signature found)");
     }
     const std::optional<MeshFormat> hinted = formatFromName(ext);
-    const bool gltf_pair = hinted && (*hinted == MeshFormat::kGltf || *hinted == MeshFormat::kGlb) &&
+    const bool gltf_pair = hinted &&
+                           (*hinted == MeshFormat::kGltf || *hinted == MeshFormat::kGlb) &&
                            (*format == MeshFormat::kGltf || *format == MeshFormat::kGlb);
     if (hinted && *hinted != *format && !gltf_pair) {
       warnings.push_back("extension says " + std::string(formatName(*hinted)) +
@@ -191,7 +210,8 @@ Result<RawMesh> parseRawMesh(std::string_view bytes, std::string_view name,
   }();
   if (!raw.ok()) return raw.error().withContext(prefix);
   RawMesh& mesh = raw.value();
-  if (mesh.positions.size() > options.max_elements || mesh.triangles.size() > options.max_elements) {
+  if (mesh.positions.size() > options.max_elements ||
+      mesh.triangles.size() > options.max_elements) {
     return makeError(ErrorCode::kLimitExceeded,
                      prefix + ": " + std::to_string(mesh.positions.size()) + " vertices and " +
                          std::to_string(mesh.triangles.size()) + " triangles exceed the limit of " +

@@ -15,7 +15,9 @@
 
 namespace coab::mesh {
 
-double Aabb::diagonal() const { return glm::length(max - min); }
+double Aabb::diagonal() const {
+  return glm::length(max - min);
+}
 
 double triangleArea(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c) {
   const glm::dvec3 pa(a), pb(b), pc(c);
@@ -28,8 +30,8 @@ bool isDegenerate(const RawMesh& raw, const glm::uvec3& t) {
   if (t.x == t.y || t.y == t.z || t.x == t.z) return true;
   const glm::dvec3 a(raw.positions[t.x]), b(raw.positions[t.y]), c(raw.positions[t.z]);
   const double area = 0.5 * glm::length(glm::cross(b - a, c - a));
-  const double longest2 = std::max({glm::dot(b - a, b - a), glm::dot(c - b, c - b),
-                                    glm::dot(a - c, a - c)});
+  const double longest2 =
+      std::max({glm::dot(b - a, b - a), glm::dot(c - b, c - b), glm::dot(a - c, a - c)});
   // Exactly collinear (area 0) or a height under 2e-10 of the longest edge.
   return !(area > kDegenerateRatio * longest2);
 }
@@ -54,7 +56,8 @@ std::vector<double> mixedVoronoiAreas(const std::vector<glm::vec3>& positions,
     if (obtuse >= 0) {
       // Obtuse triangle: the Voronoi region would leave the triangle; Meyer et al. give area/2 to
       // the obtuse corner and area/4 to each other corner.
-      for (int k = 0; k < 3; ++k) areas[idx[k]] += (k == obtuse ? 0.5 : 0.25) * area;
+      for (int k = 0; k < 3; ++k)
+        areas[idx[k]] += (k == obtuse ? 0.5 : 0.25) * area;
       continue;
     }
     // Non-obtuse: Voronoi region of corner k = (|e_kj|^2 cot(angle at l) + |e_kl|^2 cot(angle at
@@ -120,7 +123,8 @@ Result<TriangleMesh> buildTriangleMesh(RawMesh raw, BuildStats* stats) {
                          std::to_string(local.dropped_degenerate) + " degenerate)");
   }
   mesh.triangles.reserve(kept.size());
-  for (const glm::uvec3& t : kept) mesh.triangles.push_back({remap[t.x], remap[t.y], remap[t.z]});
+  for (const glm::uvec3& t : kept)
+    mesh.triangles.push_back({remap[t.x], remap[t.y], remap[t.z]});
   raw = RawMesh{};  // release the input's memory before allocating per-vertex arrays
 
   // Area-weighted normals: the unnormalized face normal (b - a) x (c - a) has length 2 * area,
@@ -144,8 +148,10 @@ Result<TriangleMesh> buildTriangleMesh(RawMesh raw, BuildStats* stats) {
 
   mesh.voronoi_areas = mixedVoronoiAreas(mesh.positions, mesh.triangles);
   double voronoi_total = 0.0;
-  for (double a : mesh.voronoi_areas) voronoi_total += a;
-  for (double& a : mesh.voronoi_areas) a /= voronoi_total;  // > 0: kept triangles have area
+  for (double a : mesh.voronoi_areas)
+    voronoi_total += a;
+  for (double& a : mesh.voronoi_areas)
+    a /= voronoi_total;  // > 0: kept triangles have area
 
   mesh.bbox.min = glm::dvec3(std::numeric_limits<double>::infinity());
   mesh.bbox.max = glm::dvec3(-std::numeric_limits<double>::infinity());

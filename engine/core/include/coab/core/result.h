@@ -39,7 +39,7 @@ struct Error {
 template <typename T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : storage_(std::move(value)) {}  // NOLINT: implicit by design
+  Result(T value) : storage_(std::move(value)) {}      // NOLINT: implicit by design
   Result(Error error) : storage_(std::move(error)) {}  // NOLINT: implicit by design
 
   bool ok() const { return std::holds_alternative<T>(storage_); }
@@ -90,13 +90,15 @@ class [[nodiscard]] Status {
   bool ok_ = true;
 };
 
-inline Error makeError(ErrorCode code, std::string message) { return {code, std::move(message)}; }
+inline Error makeError(ErrorCode code, std::string message) {
+  return {code, std::move(message)};
+}
 
 }  // namespace coab
 
 // Propagates a failed Result/Status from the current function. Usage: COAB_TRY(status_expr);
-#define COAB_TRY(expr)                                   \
-  do {                                                   \
-    auto&& coab_try_result_ = (expr);                    \
+#define COAB_TRY(expr)                                           \
+  do {                                                           \
+    auto&& coab_try_result_ = (expr);                            \
     if (!coab_try_result_.ok()) return coab_try_result_.error(); \
   } while (false)

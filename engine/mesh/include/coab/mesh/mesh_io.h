@@ -46,7 +46,7 @@ struct LoadOptions {
 
 // What the load report says about the file (counts as defined in the `coabstract info` contract).
 struct LoadReport {
-  std::string file;        // the path as given
+  std::string file;  // the path as given
   MeshFormat format = MeshFormat::kObj;
   std::uint64_t vertices = 0;   // positions as stored, before welding or dropping
   std::uint64_t triangles = 0;  // after fan triangulation, before dropping degenerate ones
