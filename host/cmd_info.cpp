@@ -60,7 +60,9 @@ std::vector<fs::path> expandInputs(const std::vector<std::string>& inputs, bool&
   return files;
 }
 
-nlohmann::json vec3Json(const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
+nlohmann::json vec3Json(const glm::dvec3& v) {
+  return nlohmann::json::array({v.x, v.y, v.z});
+}
 
 void printHuman(const mesh::LoadedMesh& m) {
   const mesh::LoadReport& r = m.report;
@@ -76,7 +78,8 @@ void printHuman(const mesh::LoadedMesh& m) {
   std::printf("  bbox: [%g %g %g] .. [%g %g %g]  (size %g x %g x %g)\n", b.min.x, b.min.y, b.min.z,
               b.max.x, b.max.y, b.max.z, e.x, e.y, e.z);
   std::printf("  surface area: %g\n", m.mesh.surface_area);
-  for (const std::string& w : r.warnings) std::printf("  warning: %s\n", w.c_str());
+  for (const std::string& w : r.warnings)
+    std::printf("  warning: %s\n", w.c_str());
 }
 
 nlohmann::json reportJson(const mesh::LoadedMesh& m) {
