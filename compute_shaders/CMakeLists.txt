@@ -3,6 +3,15 @@
 coab_add_shader_library(coab_shaders
   INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/include
   SOURCES
+    diffusion_coarse.comp
+    diffusion_coarsen.comp
+    diffusion_fine.comp
+    diffusion_fine_dot.comp
+    diffusion_interpolate.comp
+    diffusion_reduce.comp
+    diffusion_restrict.comp
+    diffusion_setup.comp
+    implicit_eval.comp
     mesh_reduce.comp
     mesh_reduce_combine.comp
     test_scale_offset.comp

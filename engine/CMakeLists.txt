@@ -4,3 +4,5 @@
 add_subdirectory(core)
 add_subdirectory(mesh)
 add_subdirectory(gpu)
+add_subdirectory(diffusion)
+add_subdirectory(implicit)

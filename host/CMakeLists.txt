@@ -1,7 +1,12 @@
 add_executable(coabstract
   main.cpp
+  cmd_bench.cpp
   cmd_devices.cpp
   cmd_info.cpp
+  cmd_convert.cpp
+  cmd_export.cpp
+  cmd_info_coab.cpp
 )
-target_link_libraries(coabstract PRIVATE coab_gpu coab_mesh coab_core CLI11::CLI11
+target_link_libraries(coabstract PRIVATE coab_diffusion coab_implicit coab_gpu coab_mesh coab_core
+                                         CLI11::CLI11
                                          nlohmann_json::nlohmann_json coab_warnings)

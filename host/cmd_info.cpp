@@ -7,6 +7,8 @@
 //   dropped_degenerate, unreferenced_vertices, bbox_min, bbox_max (file units), surface_area,
 //   warnings.
 // Errors go to stderr, one line per bad file naming it; the exit code is 1 if any file was bad.
+// Spectrum and scene files (.coab, .coabscene, .json) are reported by runCoabInfo
+// (cmd_info_coab.cpp).
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -102,6 +104,11 @@ int runInfo(const InfoOptions& options) {
   bool ok = true;
   const std::vector<fs::path> files = expandInputs(options.paths, ok);
   for (const fs::path& file : files) {
+    const std::string ext = lowerExtension(file);
+    if (ext == "coab" || ext == "coabscene" || ext == "json") {
+      if (runCoabInfo(file.string(), options.json) != kExitOk) ok = false;
+      continue;
+    }
     Result<mesh::LoadedMesh> loaded = mesh::loadMesh(file);
     if (!loaded.ok()) {
       std::fprintf(stderr, "coabstract: %s\n", loaded.error().message.c_str());
@@ -123,7 +130,9 @@ int runInfo(const InfoOptions& options) {
 void addInfoCommand(CLI::App& app, Action& run) {
   auto options = std::make_shared<InfoOptions>();
   CLI::App* cmd = app.add_subcommand("info", "Load mesh files and report their contents");
-  cmd->add_option("paths", options->paths, "Mesh files (obj, gltf, glb, ply, off, stl) or folders")
+  cmd->add_option("paths", options->paths,
+                  "Mesh files (obj, gltf, glb, ply, off, stl), spectra (.coab, .json), scenes "
+                  "(.coabscene) or folders")
       ->required();
   cmd->add_flag("--json", options->json, "One JSON object per file, one per line");
   cmd->callback([options, &run] { run = [options] { return runInfo(*options); }; });

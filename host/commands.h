@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -17,5 +18,13 @@ using Action = std::function<int()>;
 
 void addInfoCommand(CLI::App& app, Action& run);
 void addDevicesCommand(CLI::App& app, Action& run);
+void addConvertCommand(CLI::App& app, Action& run);
+void addExportCommand(CLI::App& app, Action& run);
+// `bench <kernel>` (cmd_bench.cpp): performance measurements; `bench diffusion` so far.
+void addBenchCommand(CLI::App& app, Action& run);
+
+// `info` for spectrum and scene files (.coab, .coabscene, .json): prints the report of one file
+// (one JSON line with `json`); returns the exit code (0, or 1 when the file is bad).
+int runCoabInfo(const std::string& path, bool json);
 
 }  // namespace coab::host

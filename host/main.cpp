@@ -14,6 +14,9 @@ int main(int argc, char** argv) {
   coab::host::Action run;
   coab::host::addInfoCommand(app, run);
   coab::host::addDevicesCommand(app, run);
+  coab::host::addConvertCommand(app, run);
+  coab::host::addExportCommand(app, run);
+  coab::host::addBenchCommand(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

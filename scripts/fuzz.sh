@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets (clang, ASan + UBSan) and runs each mesh reader's fuzzer for a while,
+# Builds the libFuzzer targets (clang, ASan + UBSan) and runs each mesh reader's fuzzer and the
+# spectrum-file loader's (coab) for a while,
 # seeded with the committed good samples and bad corpus. Prints the number of runs per target.
 #   scripts/fuzz.sh [SECONDS_PER_TARGET (default 60)] [TARGET...]
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 SECONDS_PER="${1:-60}"; shift || true
-TARGETS=("$@"); [[ ${#TARGETS[@]} -eq 0 ]] && TARGETS=(obj gltf glb ply off stl)
+TARGETS=("$@"); [[ ${#TARGETS[@]} -eq 0 ]] && TARGETS=(obj gltf glb ply off stl coab)
 BUILD="$ROOT/build/fuzz"
 command -v clang++ >/dev/null || { echo "fuzz.sh: needs clang (apt-get install clang libclang-rt-14-dev)" >&2; exit 1; }
 CC=clang CXX=clang++ cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
@@ -19,6 +20,7 @@ for t in "${TARGETS[@]}"; do
   for d in "${dirs[@]}"; do
     for s in "$ROOT/tests/data/good/$d" "$ROOT/tests/data/bad/$d"; do [[ -d "$s" ]] && seeds+=("$s"); done
   done
+  [[ "$t" == coab ]] && seeds+=("$ROOT/scenes/examples")
   log="$BUILD/fuzz_$t.log"
   "$BUILD/tests/fuzz/fuzz_$t" -max_total_time="$SECONDS_PER" -rss_limit_mb=2048 -timeout=10 \
       -max_len=262144 "$corpus" "${seeds[@]}" >"$log" 2>&1 || { echo "fuzz_$t: FAILED, see $log"; tail -30 "$log"; exit 1; }

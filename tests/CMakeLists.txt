@@ -69,3 +69,36 @@ coab_add_test(coab_gpu_tests LABEL gpu
     gpu/test_mesh_reduce.cpp
   LIBS coab_gpu coab_mesh)
 
+# Implicit representation (issue 4): primitives, subvolumes, CSG and blending, spectrum and scene
+# files, tessellation and mesh export, the convert / export / info commands. The GPU evaluator's
+# comparison with the CPU specification is a separate gpu-labelled target.
+coab_add_test(coab_implicit_tests LABEL cpu
+  SOURCES
+    implicit/test_geometry.cpp
+    implicit/test_implicit_cli.cpp
+    implicit/test_mesh_writer.cpp
+    implicit/test_primitives.cpp
+    implicit/test_spectrum_file.cpp
+    implicit/test_subvolume.cpp
+    implicit/test_tessellate.cpp
+  LIBS coab_implicit coab_mesh embree nlohmann_json::nlohmann_json)
+target_compile_definitions(coab_implicit_tests PRIVATE
+  COAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/scenes/examples")
+add_dependencies(coab_implicit_tests coabstract)
+coab_add_test(coab_implicit_gpu_tests LABEL gpu
+  ENVIRONMENT COAB_VULKAN_VALIDATION=1
+  SOURCES implicit/test_implicit_gpu.cpp
+  LIBS coab_implicit coab_gpu)
+target_compile_definitions(coab_implicit_gpu_tests PRIVATE
+  COAB_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/scenes/examples")
+
+# Multigrid diffusion (engine/diffusion): the CPU solver, grid and interpolation; and the GPU
+# solver against it, on lavapipe in CI with validation on.
+coab_add_test(coab_diffusion_tests LABEL cpu
+  SOURCES diffusion/test_diffusion_cpu.cpp
+  LIBS coab_diffusion)
+
+coab_add_test(coab_diffusion_gpu_tests LABEL gpu
+  ENVIRONMENT COAB_VULKAN_VALIDATION=1
+  SOURCES diffusion/test_diffusion_gpu.cpp
+  LIBS coab_diffusion coab_gpu)

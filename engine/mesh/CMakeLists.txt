@@ -1,6 +1,7 @@
 add_library(coab_mesh
   src/gltf_reader.cpp
   src/mesh_io.cpp
+  src/mesh_writer.cpp
   src/obj_reader.cpp
   src/off_reader.cpp
   src/ply_reader.cpp

@@ -23,3 +23,8 @@ foreach(fmt obj gltf glb ply off stl)
   target_link_libraries(fuzz_${fmt} PRIVATE coab_mesh)
   target_link_options(fuzz_${fmt} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# The spectrum / scene loaders (binary and JSON), seeded with tests/data/bad/coab and
+# scenes/examples.
+add_executable(fuzz_coab fuzz_coab_loader.cpp)
+target_link_libraries(fuzz_coab PRIVATE coab_implicit)
+target_link_options(fuzz_coab PRIVATE -fsanitize=fuzzer)
