@@ -26,8 +26,11 @@
 
 #include "coab/core/file_io.h"
 #include "coab/mesh/mesh_io.h"
+#include "mesh/reader_test_support.h"
 
 namespace {
+
+using namespace coab::mesh::test_support;  // NOLINT: test helpers
 
 using coab::ErrorCode;
 using coab::Result;
@@ -39,8 +42,6 @@ using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
 static_assert(std::endian::native == std::endian::little, "the buffers below are built in place");
-
-const fs::path kDataDir = COAB_TEST_DATA_DIR;
 
 // --- building glTF data ---
 
@@ -133,29 +134,12 @@ Result<RawMesh> parseGlb(std::string_view bytes, const LoadOptions& options = {}
   return coab::mesh::parseRawMesh(bytes, "test.glb", MeshFormat::kGlb, {}, options);
 }
 
-std::string readData(const fs::path& relative) {
-  Result<std::string> bytes = coab::readFile(kDataDir / relative);
-  EXPECT_TRUE(bytes.ok()) << (kDataDir / relative);
-  return bytes.ok() ? bytes.value() : std::string();
-}
-
 void expectNear(const std::vector<glm::vec3>& actual, const std::vector<glm::vec3>& expected) {
   ASSERT_EQ(actual.size(), expected.size());
   for (std::size_t i = 0; i < expected.size(); ++i) {
     EXPECT_NEAR(actual[i].x, expected[i].x, 1e-6f) << "position " << i;
     EXPECT_NEAR(actual[i].y, expected[i].y, 1e-6f) << "position " << i;
     EXPECT_NEAR(actual[i].z, expected[i].z, 1e-6f) << "position " << i;
-  }
-}
-
-void expectContract(const RawMesh& mesh) {
-  for (const glm::vec3& p : mesh.positions) {
-    ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
-  }
-  for (const glm::uvec3& t : mesh.triangles) {
-    ASSERT_LT(t.x, mesh.positions.size());
-    ASSERT_LT(t.y, mesh.positions.size());
-    ASSERT_LT(t.z, mesh.positions.size());
   }
 }
 
@@ -660,12 +644,6 @@ TEST(GltfExternalFiles, ImagesMayBeMissingOrGarbageButNotOutside) {
 
 // --- the crafted bad-file corpus: tests/data/bad/gltf (README.md there lists each file's rule) ---
 
-struct BadFile {
-  const char* file;
-  ErrorCode code;
-  const char* message;  // a substring of the error message
-};
-
 constexpr ErrorCode kParse = ErrorCode::kParseError;
 constexpr ErrorCode kUnsupported = ErrorCode::kUnsupported;
 
@@ -766,31 +744,11 @@ TEST_P(GltfBadFile, IsRejectedWithItsCodeAndMessage) {
   EXPECT_EQ(mesh.error().message.rfind(prefix, 0), 0u) << mesh.error().message;
 }
 
-std::string paramName(const ::testing::TestParamInfo<BadFile>& info) {
-  std::string name = info.param.file;
-  for (char& c : name) {
-    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-  }
-  return name;
-}
-
-INSTANTIATE_TEST_SUITE_P(Corpus, GltfBadFile, ::testing::ValuesIn(kBadFiles), paramName);
+INSTANTIATE_TEST_SUITE_P(Corpus, GltfBadFile, ::testing::ValuesIn(kBadFiles), badFileTestName);
 
 TEST(GltfBadCorpus, EveryFileIsTestedAndListedInTheReadme) {
   // A file added to the folder without a row above (or a README line) would go untested.
-  const std::string readme = readData("bad/gltf/README.md");
-  std::set<std::string> tested;
-  for (const BadFile& bad : kBadFiles)
-    tested.insert(bad.file);
-  std::size_t files = 0;
-  for (const auto& entry : fs::directory_iterator(kDataDir / "bad/gltf")) {
-    const std::string name = entry.path().filename().string();
-    if (name == "README.md") continue;
-    ++files;
-    EXPECT_TRUE(tested.count(name)) << name << " has no test row";
-    EXPECT_THAT(readme, HasSubstr("`" + name + "`")) << name << " is not in README.md";
-  }
-  EXPECT_EQ(files, tested.size()) << "a test row names a file that does not exist";
+  expectCorpusIsCovered("bad/gltf", kBadFiles);
 }
 
 // --- robustness: truncations and random mutations of every good sample ---
@@ -825,11 +783,8 @@ TEST(GltfRobustness, EveryTruncationIsOkOrAnError) {
   ASSERT_EQ(samples.size(), 4u);
   for (const Sample& sample : samples) {
     SCOPED_TRACE(sample.name);
-    for (std::size_t length = 0; length < sample.bytes.size(); ++length) {
-      const std::string prefix = sample.bytes.substr(0, length);  // a copy: ASan sees its end
-      Result<RawMesh> mesh = parseSample(sample, prefix);
-      if (mesh.ok()) expectContract(mesh.value());
-    }
+    expectTruncationsOkOrError(sample.bytes,
+                               [&](std::string_view b) { return parseSample(sample, b); });
   }
 }
 
@@ -838,15 +793,8 @@ TEST(GltfRobustness, RandomByteMutationsAreOkOrAnError) {
   std::mt19937 rng(20121128);
   for (const Sample& sample : goodSamples()) {
     SCOPED_TRACE(sample.name);
-    for (int trial = 0; trial < 300; ++trial) {
-      std::string mutant = sample.bytes;
-      const int edits = 1 + static_cast<int>(rng() % 4);
-      for (int e = 0; e < edits; ++e) {
-        mutant[rng() % mutant.size()] = static_cast<char>(rng() & 0xff);
-      }
-      Result<RawMesh> mesh = parseSample(sample, mutant);
-      if (mesh.ok()) expectContract(mesh.value());
-    }
+    expectMutationsOkOrError(sample.bytes, rng, 300,
+                             [&](std::string_view b) { return parseSample(sample, b); });
   }
 }
 

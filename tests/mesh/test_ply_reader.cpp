@@ -21,8 +21,11 @@
 
 #include "coab/core/file_io.h"
 #include "coab/mesh/mesh_io.h"
+#include "mesh/reader_test_support.h"
 
 namespace {
+
+using namespace coab::mesh::test_support;  // NOLINT: test helpers
 
 using coab::ErrorCode;
 using coab::Result;
@@ -31,16 +34,8 @@ using coab::mesh::RawMesh;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-const fs::path kDataDir = COAB_TEST_DATA_DIR;
-
 Result<RawMesh> parsePly(std::string_view bytes, const coab::mesh::LoadOptions& options = {}) {
   return coab::mesh::parseRawMesh(bytes, "test.ply", MeshFormat::kPly, {}, options);
-}
-
-std::string readData(const fs::path& relative) {
-  Result<std::string> bytes = coab::readFile(kDataDir / relative);
-  EXPECT_TRUE(bytes.ok()) << (kDataDir / relative);
-  return bytes.ok() ? bytes.value() : std::string();
 }
 
 // The corner tetrahedron of tests/data/good/ply/tetra_ascii.ply: the origin and the unit points
@@ -222,17 +217,6 @@ std::string tetraBinaryBig() {
 }
 
 // The RawMesh contract: every index in range, every coordinate finite.
-void expectContract(const RawMesh& mesh) {
-  for (const glm::vec3& p : mesh.positions) {
-    ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
-  }
-  for (const glm::uvec3& t : mesh.triangles) {
-    ASSERT_LT(t.x, mesh.positions.size());
-    ASSERT_LT(t.y, mesh.positions.size());
-    ASSERT_LT(t.z, mesh.positions.size());
-  }
-}
-
 TEST(PlyReader, ReadsTheAsciiTetrahedron) {
   // tetra_ascii.ply lists kTetraPositions and kTetraTriangles literally.
   Result<RawMesh> mesh = parsePly(readData("good/ply/tetra_ascii.ply"));
@@ -450,12 +434,6 @@ TEST(PlyReader, MessagesNameTheFileAndTheFormat) {
 
 // --- the crafted bad-file corpus: tests/data/bad/ply (README.md there lists each file's rule) ---
 
-struct BadFile {
-  const char* file;
-  ErrorCode code;
-  const char* message;  // a substring of the error message
-};
-
 constexpr ErrorCode kParse = ErrorCode::kParseError;
 
 const BadFile kBadFiles[] = {
@@ -525,31 +503,11 @@ TEST_P(PlyBadFile, IsRejectedWithItsCodeAndMessage) {
   EXPECT_EQ(mesh.error().message.rfind(std::string(bad.file) + ": ply: ", 0), 0u);
 }
 
-std::string paramName(const ::testing::TestParamInfo<BadFile>& info) {
-  std::string name = info.param.file;
-  for (char& c : name) {
-    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-  }
-  return name;
-}
-
-INSTANTIATE_TEST_SUITE_P(Corpus, PlyBadFile, ::testing::ValuesIn(kBadFiles), paramName);
+INSTANTIATE_TEST_SUITE_P(Corpus, PlyBadFile, ::testing::ValuesIn(kBadFiles), badFileTestName);
 
 TEST(PlyBadCorpus, EveryFileIsTestedAndListedInTheReadme) {
   // A file added to the folder without a row above (or a README line) would go untested.
-  const std::string readme = readData("bad/ply/README.md");
-  std::set<std::string> tested;
-  for (const BadFile& bad : kBadFiles)
-    tested.insert(bad.file);
-  std::size_t files = 0;
-  for (const auto& entry : fs::directory_iterator(kDataDir / "bad/ply")) {
-    const std::string name = entry.path().filename().string();
-    if (name == "README.md") continue;
-    ++files;
-    EXPECT_TRUE(tested.count(name)) << name << " has no test row";
-    EXPECT_THAT(readme, HasSubstr("`" + name + "`")) << name << " is not in README.md";
-  }
-  EXPECT_EQ(files, tested.size()) << "a test row names a file that does not exist";
+  expectCorpusIsCovered("bad/ply", kBadFiles);
 }
 
 // --- robustness: truncations and random mutations of every good sample ---
@@ -573,11 +531,7 @@ TEST(PlyRobustness, EveryTruncationIsOkOrAnError) {
   // either way the result obeys the RawMesh contract. ASan/UBSan runs catch reads past the end.
   for (const auto& [name, bytes] : goodSamples()) {
     SCOPED_TRACE(name);
-    for (std::size_t length = 0; length < bytes.size(); ++length) {
-      const std::string prefix = bytes.substr(0, length);  // a copy: ASan sees its true end
-      Result<RawMesh> mesh = parsePly(prefix);
-      if (mesh.ok()) expectContract(mesh.value());
-    }
+    expectTruncationsOkOrError(bytes, [](std::string_view b) { return parsePly(b); });
   }
 }
 
@@ -587,15 +541,7 @@ TEST(PlyRobustness, RandomByteMutationsAreOkOrAnError) {
   std::mt19937 rng(20121128);
   for (const auto& [name, bytes] : goodSamples()) {
     SCOPED_TRACE(name);
-    for (int trial = 0; trial < 300; ++trial) {
-      std::string mutant = bytes;
-      const int edits = 1 + static_cast<int>(rng() % 4);
-      for (int e = 0; e < edits; ++e) {
-        mutant[rng() % mutant.size()] = static_cast<char>(rng() & 0xff);
-      }
-      Result<RawMesh> mesh = parsePly(mutant);
-      if (mesh.ok()) expectContract(mesh.value());
-    }
+    expectMutationsOkOrError(bytes, rng, 300, [](std::string_view b) { return parsePly(b); });
   }
 }
 

@@ -22,8 +22,11 @@
 
 #include "coab/core/file_io.h"
 #include "coab/mesh/mesh_io.h"
+#include "mesh/reader_test_support.h"
 
 namespace {
+
+using namespace coab::mesh::test_support;  // NOLINT: test helpers
 
 using coab::ErrorCode;
 using coab::Result;
@@ -32,16 +35,8 @@ using coab::mesh::RawMesh;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-const fs::path kDataDir = COAB_TEST_DATA_DIR;
-
 Result<RawMesh> parseStl(std::string_view bytes, const coab::mesh::LoadOptions& options = {}) {
   return coab::mesh::parseRawMesh(bytes, "test.stl", MeshFormat::kStl, {}, options);
-}
-
-std::string readData(const fs::path& relative) {
-  Result<std::string> bytes = coab::readFile(kDataDir / relative);
-  EXPECT_TRUE(bytes.ok()) << (kDataDir / relative);
-  return bytes.ok() ? bytes.value() : std::string();
 }
 
 // The corner tetrahedron: the origin and the unit points on the axes, faces wound outward, and
@@ -114,17 +109,6 @@ const Facet kTriangle = {{0, 0, 1}, {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}};
 const char* const kAsciiTriangle =
     "  facet normal 0 0 1\n    outer loop\n      vertex 0 0 0\n      vertex 1 0 0\n"
     "      vertex 0 1 0\n    endloop\n  endfacet\n";
-
-void expectContract(const RawMesh& mesh) {
-  for (const glm::vec3& p : mesh.positions) {
-    ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
-  }
-  for (const glm::uvec3& t : mesh.triangles) {
-    ASSERT_LT(t.x, mesh.positions.size());
-    ASSERT_LT(t.y, mesh.positions.size());
-    ASSERT_LT(t.z, mesh.positions.size());
-  }
-}
 
 TEST(StlReader, ReadsTheAsciiTetrahedronWithoutWelding) {
   // tetra_ascii.stl lists the 4 faces of the tetrahedron: 12 positions (each corner appears
@@ -230,12 +214,6 @@ TEST(StlReader, PositionsOverMaxElementsAreRefusedBeforeReading) {
 
 // --- the crafted bad-file corpus: tests/data/bad/stl (README.md there lists each file's rule) ---
 
-struct BadFile {
-  const char* file;
-  ErrorCode code;
-  const char* message;  // a substring of the error message
-};
-
 constexpr ErrorCode kParse = ErrorCode::kParseError;
 
 const BadFile kBadFiles[] = {
@@ -278,31 +256,11 @@ TEST_P(StlBadFile, IsRejectedWithItsCodeAndMessage) {
   EXPECT_EQ(mesh.error().message.rfind(std::string(bad.file) + ": stl: ", 0), 0u);
 }
 
-std::string paramName(const ::testing::TestParamInfo<BadFile>& info) {
-  std::string name = info.param.file;
-  for (char& c : name) {
-    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-  }
-  return name;
-}
-
-INSTANTIATE_TEST_SUITE_P(Corpus, StlBadFile, ::testing::ValuesIn(kBadFiles), paramName);
+INSTANTIATE_TEST_SUITE_P(Corpus, StlBadFile, ::testing::ValuesIn(kBadFiles), badFileTestName);
 
 TEST(StlBadCorpus, EveryFileIsTestedAndListedInTheReadme) {
   // A file added to the folder without a row above (or a README line) would go untested.
-  const std::string readme = readData("bad/stl/README.md");
-  std::set<std::string> tested;
-  for (const BadFile& bad : kBadFiles)
-    tested.insert(bad.file);
-  std::size_t files = 0;
-  for (const auto& entry : fs::directory_iterator(kDataDir / "bad/stl")) {
-    const std::string name = entry.path().filename().string();
-    if (name == "README.md") continue;
-    ++files;
-    EXPECT_TRUE(tested.count(name)) << name << " has no test row";
-    EXPECT_THAT(readme, HasSubstr("`" + name + "`")) << name << " is not in README.md";
-  }
-  EXPECT_EQ(files, tested.size()) << "a test row names a file that does not exist";
+  expectCorpusIsCovered("bad/stl", kBadFiles);
 }
 
 // --- robustness: truncations and random mutations of every good sample ---
@@ -322,11 +280,7 @@ TEST(StlRobustness, EveryTruncationIsOkOrAnError) {
   // warning) or must be an error. The result obeys the RawMesh contract either way.
   for (const auto& [name, bytes] : goodSamples()) {
     SCOPED_TRACE(name);
-    for (std::size_t length = 0; length < bytes.size(); ++length) {
-      const std::string prefix = bytes.substr(0, length);  // a copy: ASan sees its true end
-      Result<RawMesh> mesh = parseStl(prefix);
-      if (mesh.ok()) expectContract(mesh.value());
-    }
+    expectTruncationsOkOrError(bytes, [](std::string_view b) { return parseStl(b); });
   }
 }
 
@@ -336,15 +290,7 @@ TEST(StlRobustness, RandomByteMutationsAreOkOrAnError) {
   std::mt19937 rng(20121128);
   for (const auto& [name, bytes] : goodSamples()) {
     SCOPED_TRACE(name);
-    for (int trial = 0; trial < 300; ++trial) {
-      std::string mutant = bytes;
-      const int edits = 1 + static_cast<int>(rng() % 4);
-      for (int e = 0; e < edits; ++e) {
-        mutant[rng() % mutant.size()] = static_cast<char>(rng() & 0xff);
-      }
-      Result<RawMesh> mesh = parseStl(mutant);
-      if (mesh.ok()) expectContract(mesh.value());
-    }
+    expectMutationsOkOrError(bytes, rng, 300, [](std::string_view b) { return parseStl(b); });
   }
 }
 
