@@ -2,6 +2,7 @@
 // crafted bad-file corpus check, and the truncation / mutation robustness loops.
 #pragma once
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstddef>
@@ -10,6 +11,8 @@
 #include <set>
 #include <span>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -56,6 +59,30 @@ inline std::string badFileTestName(const ::testing::TestParamInfo<BadFile>& info
     if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
   }
   return name;
+}
+
+// Parses tests/data/<folder>/<bad.file> as `format` and checks the error: its code, the
+// substring, and the "<file>: <format>: " prefix the dispatcher adds.
+inline void expectRejected(const BadFile& bad, const std::filesystem::path& folder,
+                           MeshFormat format, const std::filesystem::path& base_dir = {}) {
+  Result<RawMesh> mesh = parseRawMesh(readData(folder / bad.file), bad.file, format, base_dir, {});
+  ASSERT_FALSE(mesh.ok());
+  EXPECT_EQ(mesh.error().code, bad.code) << mesh.error().message;
+  EXPECT_THAT(mesh.error().message, ::testing::HasSubstr(bad.message));
+  const std::string prefix = std::string(bad.file) + ": " + std::string(formatName(format)) + ": ";
+  EXPECT_EQ(mesh.error().message.rfind(prefix, 0), 0u) << mesh.error().message;
+}
+
+// The files of tests/data/<folder> with extension `ext` (".ply"), as (name, bytes), by name.
+inline std::vector<std::pair<std::string, std::string>> readSamples(
+    const std::filesystem::path& folder, const std::string& ext) {
+  std::vector<std::pair<std::string, std::string>> samples;
+  for (const auto& entry : std::filesystem::directory_iterator(kDataDir / folder)) {
+    if (entry.path().extension() != ext) continue;
+    samples.emplace_back(entry.path().filename().string(), readData(entry.path()));
+  }
+  std::sort(samples.begin(), samples.end());
+  return samples;
 }
 
 // Every file in `folder` (relative to tests/data) has a row in `rows` and a line in the folder's

@@ -247,13 +247,7 @@ class ObjBadFile : public ::testing::TestWithParam<BadFile> {};
 
 TEST_P(ObjBadFile, IsRejectedWithItsCodeAndMessage) {
   // Each file breaks exactly the rule its README line names; the message must say so.
-  const BadFile& bad = GetParam();
-  Result<RawMesh> mesh = coab::mesh::parseRawMesh(readData(fs::path("bad/obj") / bad.file),
-                                                  bad.file, MeshFormat::kObj, {}, {});
-  ASSERT_FALSE(mesh.ok());
-  EXPECT_EQ(mesh.error().code, bad.code) << mesh.error().message;
-  EXPECT_THAT(mesh.error().message, HasSubstr(bad.message));
-  EXPECT_EQ(mesh.error().message.rfind(std::string(bad.file) + ": obj: ", 0), 0u);
+  expectRejected(GetParam(), "bad/obj", MeshFormat::kObj);
 }
 
 INSTANTIATE_TEST_SUITE_P(Corpus, ObjBadFile, ::testing::ValuesIn(kBadFiles), badFileTestName);
@@ -266,12 +260,7 @@ TEST(ObjBadCorpus, EveryFileIsTestedAndListedInTheReadme) {
 // --- robustness: truncations and random mutations of every good sample ---
 
 std::vector<std::pair<std::string, std::string>> goodSamples() {
-  std::vector<std::pair<std::string, std::string>> samples;
-  for (const auto& entry : fs::directory_iterator(kDataDir / "good/obj")) {
-    if (entry.path().extension() != ".obj") continue;
-    samples.emplace_back(entry.path().filename().string(), readData(entry.path()));
-  }
-  std::sort(samples.begin(), samples.end());
+  auto samples = readSamples("good/obj", ".obj");
   return samples;
 }
 

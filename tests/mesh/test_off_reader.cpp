@@ -178,13 +178,7 @@ class OffBadFile : public ::testing::TestWithParam<BadFile> {};
 
 TEST_P(OffBadFile, IsRejectedWithItsCodeAndMessage) {
   // Each file breaks exactly the rule its README line names; the message must say so.
-  const BadFile& bad = GetParam();
-  Result<RawMesh> mesh = coab::mesh::parseRawMesh(readData(fs::path("bad/off") / bad.file),
-                                                  bad.file, MeshFormat::kOff, {}, {});
-  ASSERT_FALSE(mesh.ok());
-  EXPECT_EQ(mesh.error().code, bad.code) << mesh.error().message;
-  EXPECT_THAT(mesh.error().message, HasSubstr(bad.message));
-  EXPECT_EQ(mesh.error().message.rfind(std::string(bad.file) + ": off: ", 0), 0u);
+  expectRejected(GetParam(), "bad/off", MeshFormat::kOff);
 }
 
 INSTANTIATE_TEST_SUITE_P(Corpus, OffBadFile, ::testing::ValuesIn(kBadFiles), badFileTestName);
@@ -197,12 +191,7 @@ TEST(OffBadCorpus, EveryFileIsTestedAndListedInTheReadme) {
 // --- robustness: truncations and random mutations of every good sample ---
 
 std::vector<std::pair<std::string, std::string>> goodSamples() {
-  std::vector<std::pair<std::string, std::string>> samples;
-  for (const auto& entry : fs::directory_iterator(kDataDir / "good/off")) {
-    if (entry.path().extension() != ".off") continue;
-    samples.emplace_back(entry.path().filename().string(), readData(entry.path()));
-  }
-  std::sort(samples.begin(), samples.end());
+  auto samples = readSamples("good/off", ".off");
   return samples;
 }
 

@@ -494,13 +494,7 @@ class PlyBadFile : public ::testing::TestWithParam<BadFile> {};
 
 TEST_P(PlyBadFile, IsRejectedWithItsCodeAndMessage) {
   // Each file breaks exactly the rule its README line names; the message must say so.
-  const BadFile& bad = GetParam();
-  Result<RawMesh> mesh = coab::mesh::parseRawMesh(readData(fs::path("bad/ply") / bad.file),
-                                                  bad.file, MeshFormat::kPly, {}, {});
-  ASSERT_FALSE(mesh.ok());
-  EXPECT_EQ(mesh.error().code, bad.code) << mesh.error().message;
-  EXPECT_THAT(mesh.error().message, HasSubstr(bad.message));
-  EXPECT_EQ(mesh.error().message.rfind(std::string(bad.file) + ": ply: ", 0), 0u);
+  expectRejected(GetParam(), "bad/ply", MeshFormat::kPly);
 }
 
 INSTANTIATE_TEST_SUITE_P(Corpus, PlyBadFile, ::testing::ValuesIn(kBadFiles), badFileTestName);
@@ -513,12 +507,7 @@ TEST(PlyBadCorpus, EveryFileIsTestedAndListedInTheReadme) {
 // --- robustness: truncations and random mutations of every good sample ---
 
 std::vector<std::pair<std::string, std::string>> goodSamples() {
-  std::vector<std::pair<std::string, std::string>> samples;
-  for (const auto& entry : fs::directory_iterator(kDataDir / "good/ply")) {
-    if (entry.path().extension() != ".ply") continue;
-    samples.emplace_back(entry.path().filename().string(), readData(entry.path()));
-  }
-  std::sort(samples.begin(), samples.end());
+  auto samples = readSamples("good/ply", ".ply");
   samples.emplace_back("tetra big endian, uint/uint lists",
                        tetraFile(Encoding::kBig, "double", "uint", "uint", kTetraPositions));
   samples.emplace_back("tetra little endian, char/short lists",

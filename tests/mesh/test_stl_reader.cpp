@@ -247,13 +247,7 @@ class StlBadFile : public ::testing::TestWithParam<BadFile> {};
 
 TEST_P(StlBadFile, IsRejectedWithItsCodeAndMessage) {
   // Each file breaks exactly the rule its README line names; the message must say so.
-  const BadFile& bad = GetParam();
-  Result<RawMesh> mesh = coab::mesh::parseRawMesh(readData(fs::path("bad/stl") / bad.file),
-                                                  bad.file, MeshFormat::kStl, {}, {});
-  ASSERT_FALSE(mesh.ok());
-  EXPECT_EQ(mesh.error().code, bad.code) << mesh.error().message;
-  EXPECT_THAT(mesh.error().message, HasSubstr(bad.message));
-  EXPECT_EQ(mesh.error().message.rfind(std::string(bad.file) + ": stl: ", 0), 0u);
+  expectRejected(GetParam(), "bad/stl", MeshFormat::kStl);
 }
 
 INSTANTIATE_TEST_SUITE_P(Corpus, StlBadFile, ::testing::ValuesIn(kBadFiles), badFileTestName);
@@ -266,12 +260,7 @@ TEST(StlBadCorpus, EveryFileIsTestedAndListedInTheReadme) {
 // --- robustness: truncations and random mutations of every good sample ---
 
 std::vector<std::pair<std::string, std::string>> goodSamples() {
-  std::vector<std::pair<std::string, std::string>> samples;
-  for (const auto& entry : fs::directory_iterator(kDataDir / "good/stl")) {
-    if (entry.path().extension() != ".stl") continue;
-    samples.emplace_back(entry.path().filename().string(), readData(entry.path()));
-  }
-  std::sort(samples.begin(), samples.end());
+  auto samples = readSamples("good/stl", ".stl");
   return samples;
 }
 
