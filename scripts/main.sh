@@ -16,3 +16,15 @@ echo "== Default collection: $ROOT/scenes/default"
 "$BIN" info "$ROOT/scenes/default"
 "$BIN" info --json "$ROOT/scenes/default" > "$OUT/collection_info.jsonl"
 echo "== Wrote $OUT/collection_info.jsonl"
+
+# The implicit representation: each hand-written example spectrum (scenes/examples) reported,
+# converted to the compact binary form, and its finest level tessellated to a GLB.
+echo "== Example spectra: $ROOT/scenes/examples"
+mkdir -p "$OUT/examples"
+for spec in "$ROOT"/scenes/examples/*.json; do
+  name="$(basename "$spec" .json)"
+  "$BIN" convert "$spec" -o "$OUT/examples/$name.coab"
+  "$BIN" info "$OUT/examples/$name.coab"
+  "$BIN" export "$OUT/examples/$name.coab" --level last --format glb -o "$OUT/examples/$name.glb"
+done
+echo "== Wrote $OUT/examples/*.coab and *.glb"
