@@ -1,8 +1,6 @@
 // End-to-end tests of the coabstract program: exit codes (0 ok, 1 bad input, 2 usage), the
 // `info --json` contract, and messages that name the bad file.
-#include <sys/wait.h>
 
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -11,35 +9,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "host/cli_runner.h"
+
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr together
-  std::string lastLine() const {
-    std::string s = output;
-    while (!s.empty() && s.back() == '\n')
-      s.pop_back();
-    const std::size_t nl = s.rfind('\n');
-    return nl == std::string::npos ? s : s.substr(nl + 1);
-  }
-};
-
-// Runs the program with `args` (shell syntax), optionally after environment assignments `env`.
-CliRun runCli(const std::string& args, bool merge_stderr = true, const std::string& env = "") {
-  const std::string cmd =
-      env + " '" + COAB_CLI_PATH + "' " + args + (merge_stderr ? " 2>&1" : " 2>/dev/null");
-  CliRun run;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return run;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0)
-    run.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
-}
+using coab::testing::CliRun;
+using coab::testing::runCli;
 
 const std::string kPyramid = std::string(COAB_TEST_DATA_DIR) + "/good/cli/square_pyramid.obj";
 

@@ -1,10 +1,8 @@
 // End-to-end tests of the spectrum commands of the coabstract program: `convert` (binary <-> JSON,
 // byte-for-byte round trips), `export` (levels, formats, exit codes) and `info` on spectrum
 // files (the --json contract). Exit codes: 0 ok, 1 bad input, 2 usage.
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -15,38 +13,15 @@
 
 #include "coab/core/file_io.h"
 #include "coab/mesh/mesh_io.h"
+#include "host/cli_runner.h"
 #include "implicit/implicit_test_support.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string output;
-  std::string lastLine() const {
-    std::string s = output;
-    while (!s.empty() && s.back() == '\n')
-      s.pop_back();
-    const std::size_t nl = s.rfind('\n');
-    return nl == std::string::npos ? s : s.substr(nl + 1);
-  }
-};
-
-CliRun runCli(const std::string& args, bool merge_stderr = true) {
-  const std::string cmd =
-      std::string("'") + COAB_CLI_PATH + "' " + args + (merge_stderr ? " 2>&1" : " 2>/dev/null");
-  CliRun run;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return run;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0)
-    run.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
-}
+using coab::testing::CliRun;
+using coab::testing::runCli;
 
 class ImplicitCli : public ::testing::Test {
  protected:
