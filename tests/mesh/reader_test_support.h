@@ -24,6 +24,19 @@ namespace coab::mesh::test_support {
 
 inline const std::filesystem::path kDataDir = COAB_TEST_DATA_DIR;
 
+// The corner tetrahedron used by the samples: the origin and the unit points on the axes, each
+// face wound so that its normal points away from the fourth corner.
+inline const std::vector<glm::vec3> kTetraPositions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+inline const std::vector<glm::uvec3> kTetraTriangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+
+// The unit cube of the quad samples: corners in this order, six quads (a b c d) that fan into
+// (a b c) (a c d), in file order.
+inline const std::vector<glm::vec3> kCubeCorners = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                                    {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+inline const std::vector<glm::uvec3> kCubeFanTriangles = {
+    {0, 3, 2}, {0, 2, 1}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
+    {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
+
 // The bytes of a file under tests/data (or an absolute path); an empty string and a test
 // failure when it cannot be read.
 inline std::string readData(const std::filesystem::path& relative) {

@@ -39,9 +39,6 @@ Result<RawMesh> parseObj(std::string_view bytes, const coab::mesh::LoadOptions& 
   return coab::mesh::parseRawMesh(bytes, "test.obj", MeshFormat::kObj, {}, options);
 }
 
-const std::vector<glm::vec3> kCubeCorners = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
-                                             {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-
 TEST(ObjReader, ReadsTheUnitCubeOfQuads) {
   // cube_quads.obj: the corners in kCubeCorners order, then 6 quads a b c d in the four corner
   // forms (v/vt/vn, v//vn, v/vt, v), among o/g/s/usemtl/vt/vn records and an mtllib naming a
@@ -49,10 +46,7 @@ TEST(ObjReader, ReadsTheUnitCubeOfQuads) {
   Result<RawMesh> mesh = parseObj(readData("good/obj/cube_quads.obj"));
   ASSERT_TRUE(mesh.ok()) << mesh.error().message;
   EXPECT_EQ(mesh->positions, kCubeCorners);
-  const std::vector<glm::uvec3> triangles = {{0, 3, 2}, {0, 2, 1}, {4, 5, 6}, {4, 6, 7},
-                                             {0, 1, 5}, {0, 5, 4}, {1, 2, 6}, {1, 6, 5},
-                                             {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
-  EXPECT_EQ(mesh->triangles, triangles);
+  EXPECT_EQ(mesh->triangles, kCubeFanTriangles);
   EXPECT_TRUE(mesh->warnings.empty()) << mesh->warnings.front();
 }
 

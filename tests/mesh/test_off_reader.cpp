@@ -34,10 +34,6 @@ Result<RawMesh> parseOff(std::string_view bytes, const coab::mesh::LoadOptions& 
   return coab::mesh::parseRawMesh(bytes, "test.off", MeshFormat::kOff, {}, options);
 }
 
-// The corner tetrahedron: the origin and the unit points on the axes, faces wound outward.
-const std::vector<glm::vec3> kTetraPositions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-const std::vector<glm::uvec3> kTetraTriangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
-
 TEST(OffReader, ReadsTheTetrahedron) {
   // tetra.off lists kTetraPositions and kTetraTriangles literally (with comments and NEdges 6).
   Result<RawMesh> mesh = parseOff(readData("good/off/tetra.off"));
@@ -53,13 +49,8 @@ TEST(OffReader, ReadsTheColoredCubeOfQuads) {
   // corners come out in file order; each quad (a b c d) fans into (a b c) (a c d).
   Result<RawMesh> mesh = parseOff(readData("good/off/cube_colors.off"));
   ASSERT_TRUE(mesh.ok()) << mesh.error().message;
-  const std::vector<glm::vec3> corners = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
-                                          {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-  EXPECT_EQ(mesh->positions, corners);
-  const std::vector<glm::uvec3> triangles = {{0, 3, 2}, {0, 2, 1}, {4, 5, 6}, {4, 6, 7},
-                                             {0, 1, 5}, {0, 5, 4}, {1, 2, 6}, {1, 6, 5},
-                                             {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
-  EXPECT_EQ(mesh->triangles, triangles);
+  EXPECT_EQ(mesh->positions, kCubeCorners);
+  EXPECT_EQ(mesh->triangles, kCubeFanTriangles);
   EXPECT_TRUE(mesh->warnings.empty());
 }
 

@@ -38,11 +38,6 @@ Result<RawMesh> parsePly(std::string_view bytes, const coab::mesh::LoadOptions& 
   return coab::mesh::parseRawMesh(bytes, "test.ply", MeshFormat::kPly, {}, options);
 }
 
-// The corner tetrahedron of tests/data/good/ply/tetra_ascii.ply: the origin and the unit points
-// on the axes; each face is wound so that its normal points away from the fourth vertex.
-const std::vector<glm::vec3> kTetraPositions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-const std::vector<glm::uvec3> kTetraTriangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
-
 // Appends the `size` low bytes of `bits`, most significant first when `big_endian`.
 void putBytes(std::string& out, std::uint64_t bits, int size, bool big_endian) {
   for (int i = 0; i < size; ++i) {
@@ -233,14 +228,9 @@ TEST(PlyReader, ReadsTheCrlfCubeOfQuadsSkippingEveryExtraElementAndList) {
   // skipped value consumed exactly its own tokens.
   Result<RawMesh> mesh = parsePly(readData("good/ply/cube_quads_crlf.ply"));
   ASSERT_TRUE(mesh.ok()) << mesh.error().message;
-  const std::vector<glm::vec3> corners = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
-                                          {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-  EXPECT_EQ(mesh->positions, corners);
+  EXPECT_EQ(mesh->positions, kCubeCorners);
   // Six quads (a b c d) fan into (a b c) (a c d): 12 triangles, in file order.
-  const std::vector<glm::uvec3> triangles = {{0, 3, 2}, {0, 2, 1}, {4, 5, 6}, {4, 6, 7},
-                                             {0, 1, 5}, {0, 5, 4}, {1, 2, 6}, {1, 6, 5},
-                                             {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
-  EXPECT_EQ(mesh->triangles, triangles);
+  EXPECT_EQ(mesh->triangles, kCubeFanTriangles);
   EXPECT_TRUE(mesh->warnings.empty());
 }
 

@@ -39,19 +39,16 @@ Result<RawMesh> parseStl(std::string_view bytes, const coab::mesh::LoadOptions& 
   return coab::mesh::parseRawMesh(bytes, "test.stl", MeshFormat::kStl, {}, options);
 }
 
-// The corner tetrahedron: the origin and the unit points on the axes, faces wound outward, and
-// each face's unit outward normal.
-const std::vector<glm::vec3> kTetraCorners = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-const std::vector<glm::uvec3> kTetraFaces = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+// The unit outward normal of each face of the corner tetrahedron (kTetraTriangles order).
 const std::vector<glm::vec3> kTetraNormals = {
     {0, 0, -1}, {0, -1, 0}, {-1, 0, 0}, {0.57735027f, 0.57735027f, 0.57735027f}};
 
 // What the reader must return for the tetrahedron: 3 positions per facet, as stored.
 std::vector<glm::vec3> tetraSoupPositions() {
   std::vector<glm::vec3> positions;
-  for (const glm::uvec3& f : kTetraFaces) {
+  for (const glm::uvec3& f : kTetraTriangles) {
     for (int k = 0; k < 3; ++k)
-      positions.push_back(kTetraCorners[f[k]]);
+      positions.push_back(kTetraPositions[f[k]]);
   }
   return positions;
 }
@@ -96,10 +93,10 @@ std::string binaryStl(std::string_view header, const std::vector<Facet>& facets)
 
 std::vector<Facet> tetraFacets() {
   std::vector<Facet> facets;
-  for (std::size_t i = 0; i < kTetraFaces.size(); ++i) {
-    const glm::uvec3& f = kTetraFaces[i];
+  for (std::size_t i = 0; i < kTetraTriangles.size(); ++i) {
+    const glm::uvec3& f = kTetraTriangles[i];
     facets.push_back(
-        {kTetraNormals[i], {kTetraCorners[f.x], kTetraCorners[f.y], kTetraCorners[f.z]}});
+        {kTetraNormals[i], {kTetraPositions[f.x], kTetraPositions[f.y], kTetraPositions[f.z]}});
   }
   return facets;
 }
