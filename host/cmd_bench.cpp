@@ -26,6 +26,7 @@
 #include "coab/diffusion/bandwidth.h"
 #include "coab/diffusion/gpu_solver.h"
 #include "coab/diffusion/solver.h"
+#include "coab/diffusion/synthetic_problems.h"
 #include "coab/gpu/context.h"
 #include "commands.h"
 
@@ -63,50 +64,29 @@ BoundaryConditions makeProblem(const GridSpec& g, const std::string& kind) {
     for (std::size_t i = 0; i < g.cellCount(); ++i) {
       if (u(rng) < 0.05) bc.setDirichlet(i, u(rng) < 0.5 ? 0.0f : 1.0f);
     }
-  } else {
-    struct Ball {
-      double x, y, z, r;
-    };
-    std::vector<Ball> balls, patches;
-    if (kind == "spheres") {
-      balls.push_back({0.5 * n + 0.37, 0.5 * n - 0.21, 0.5 * n + 0.13, 0.0});
-    } else {
-      for (int k = 0; k < 6; ++k) {
-        balls.push_back({n * (0.25 + 0.5 * u(rng)), n * (0.25 + 0.5 * u(rng)),
-                         n * (0.25 + 0.5 * u(rng)), n * (0.08 + 0.15 * u(rng))});
-      }
-      for (int k = 0; k < 10; ++k) {
-        patches.push_back({n * u(rng), n * u(rng), n * u(rng), n * (0.1 + 0.2 * u(rng))});
-      }
-    }
+  } else if (kind == "spheres") {
+    // Concentric spheres around an off-grid center: T = 1 inside radius 0.137 n, 0 outside
+    // 0.431 n.
+    const double ox = 0.5 * n + 0.37, oy = 0.5 * n - 0.21, oz = 0.5 * n + 0.13;
     for (int z = 0; z < n; ++z)
       for (int y = 0; y < n; ++y)
         for (int x = 0; x < n; ++x) {
           const double cx = center(x), cy = center(y), cz = center(z);
-          if (kind == "spheres") {
-            const Ball& c = balls[0];
-            const double r = std::sqrt((cx - c.x) * (cx - c.x) + (cy - c.y) * (cy - c.y) +
-                                       (cz - c.z) * (cz - c.z));
-            if (r <= 0.137 * n) bc.setDirichlet(g.index(x, y, z), 1.0f);
-            if (r >= 0.431 * n) bc.setDirichlet(g.index(x, y, z), 0.0f);
-            continue;
-          }
-          double f = 1e30;
-          for (const Ball& b : balls) {
-            f = std::min(f, std::sqrt((cx - b.x) * (cx - b.x) + (cy - b.y) * (cy - b.y) +
-                                      (cz - b.z) * (cz - b.z)) -
-                                b.r);
-          }
-          if (std::fabs(f) >= 0.5) continue;
-          float v = 1.0f;
-          for (const Ball& p : patches) {
-            if ((cx - p.x) * (cx - p.x) + (cy - p.y) * (cy - p.y) + (cz - p.z) * (cz - p.z) <
-                p.r * p.r) {
-              v = 0.0f;
-            }
-          }
-          bc.setDirichlet(g.index(x, y, z), v);
+          const double r =
+              std::sqrt((cx - ox) * (cx - ox) + (cy - oy) * (cy - oy) + (cz - oz) * (cz - oz));
+          if (r <= 0.137 * n) bc.setDirichlet(g.index(x, y, z), 1.0f);
+          if (r >= 0.431 * n) bc.setDirichlet(g.index(x, y, z), 0.0f);
         }
+  } else {
+    std::vector<diffusion::CellSphere> balls, patches;
+    for (int k = 0; k < 6; ++k) {
+      balls.push_back({n * (0.25 + 0.5 * u(rng)), n * (0.25 + 0.5 * u(rng)),
+                       n * (0.25 + 0.5 * u(rng)), n * (0.08 + 0.15 * u(rng))});
+    }
+    for (int k = 0; k < 10; ++k) {
+      patches.push_back({n * u(rng), n * u(rng), n * u(rng), n * (0.1 + 0.2 * u(rng))});
+    }
+    diffusion::markSphereShells(g, balls, patches, bc);
   }
   return bc;
 }

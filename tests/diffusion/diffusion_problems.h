@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "coab/diffusion/grid.h"
+#include "coab/diffusion/synthetic_problems.h"
 
 namespace coab::diffusion::testing {
 
@@ -39,10 +40,7 @@ inline BoundaryConditions sphereShells(const GridSpec& g, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const double n = std::min({g.dims.x, g.dims.y, g.dims.z});
-  struct Ball {
-    double x, y, z, r;
-  };
-  std::vector<Ball> balls, patches;
+  std::vector<CellSphere> balls, patches;
   for (int k = 0; k < 5; ++k) {
     balls.push_back({g.dims.x * (0.3 + 0.4 * u(rng)), g.dims.y * (0.3 + 0.4 * u(rng)),
                      g.dims.z * (0.3 + 0.4 * u(rng)), n * (0.1 + 0.12 * u(rng))});
@@ -51,28 +49,7 @@ inline BoundaryConditions sphereShells(const GridSpec& g, unsigned seed) {
     patches.push_back(
         {g.dims.x * u(rng), g.dims.y * u(rng), g.dims.z * u(rng), n * (0.1 + 0.2 * u(rng))});
   }
-  for (int z = 0; z < g.dims.z; ++z) {
-    for (int y = 0; y < g.dims.y; ++y) {
-      for (int x = 0; x < g.dims.x; ++x) {
-        const double cx = x + 0.5, cy = y + 0.5, cz = z + 0.5;
-        double f = 1e30;
-        for (const Ball& b : balls) {
-          f = std::min(f, std::sqrt((cx - b.x) * (cx - b.x) + (cy - b.y) * (cy - b.y) +
-                                    (cz - b.z) * (cz - b.z)) -
-                              b.r);
-        }
-        if (std::fabs(f) >= 0.5) continue;
-        float v = 1.0f;
-        for (const Ball& p : patches) {
-          if ((cx - p.x) * (cx - p.x) + (cy - p.y) * (cy - p.y) + (cz - p.z) * (cz - p.z) <
-              p.r * p.r) {
-            v = 0.0f;
-          }
-        }
-        bc.setDirichlet(g.index(x, y, z), v);
-      }
-    }
-  }
+  markSphereShells(g, balls, patches, bc);
   return bc;
 }
 
