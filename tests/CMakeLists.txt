@@ -58,7 +58,7 @@ coab_add_test(coab_data_tests LABEL slow
   LIBS coab_mesh)
 
 coab_add_test(coab_cli_tests LABEL cpu
-  SOURCES host/test_cli.cpp
+  SOURCES host/test_cli.cpp host/test_spectrum_cli.cpp
   LIBS coab_core nlohmann_json::nlohmann_json)
 add_dependencies(coab_cli_tests coabstract)
 
@@ -102,3 +102,29 @@ coab_add_test(coab_diffusion_gpu_tests LABEL gpu
   ENVIRONMENT COAB_VULKAN_VALIDATION=1
   SOURCES diffusion/test_diffusion_gpu.cpp
   LIBS coab_diffusion coab_gpu)
+
+# The abstraction spectrum (issue 5): point sets, symmetry, fidelity, beautification, candidate
+# pools, CPU scoring, the level loop; and the GPU scoring kernel against its CPU specification.
+coab_add_test(coab_abstraction_tests LABEL cpu
+  SOURCES
+    abstraction/test_beautify.cpp
+    abstraction/test_candidates.cpp
+    abstraction/test_fidelity.cpp
+    abstraction/test_point_set.cpp
+    abstraction/test_scoring_cpu.cpp
+    abstraction/test_spectrum_builder.cpp
+    abstraction/test_symmetry.cpp
+  LIBS coab_abstraction coab_implicit coab_mesh)
+# The sample collections at the source root (scenes/default: the four chairs the symmetry tests
+# measure).
+target_compile_definitions(coab_abstraction_tests PRIVATE
+  COAB_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
+coab_add_test(coab_scoring_gpu_tests LABEL gpu
+  ENVIRONMENT COAB_VULKAN_VALIDATION=1
+  SOURCES abstraction/test_scoring_gpu.cpp
+  LIBS coab_abstraction coab_implicit coab_gpu coab_mesh)
+
+# CPU contact sheets (engine/render).
+coab_add_test(coab_render_tests LABEL cpu
+  SOURCES render/test_contact_sheet.cpp
+  LIBS coab_render PkgConfig::STB)

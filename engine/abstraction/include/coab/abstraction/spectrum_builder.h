@@ -1,0 +1,139 @@
+// The abstraction spectrum of one model (paper section 3.3; DESIGN.md section 5): the level loop
+// that turns a mesh into a coarse-to-fine sequence of implicit solids.
+//
+// One iteration (DESIGN.md section 5, steps 2-9), on the current geometry G:
+// Distances. Wherever a distance to a surface is compared with R_i or a cell size, it is the
+// first-order estimate |F| / |grad F| of the term that defines F at that point (planar faces: the
+// exact offset along the face gradient), not |F| / L_G: the global bound L_G is the largest of
+// every face's, and one steep face would make every estimate near zero.
+//  2. surface cells of G on the diffusion grid (a sign change to a face neighbour, or
+//     |F_G(centre)| / |grad| < h / 2), matched (T = 0) when the centre lies inside some influence
+//     sphere |c - x_i| <= R_i, else unmatched (T = 1);
+//  3. the multigrid diffusion (coab/diffusion) with those Dirichlet cells;
+//  4. T_i by triquadratic interpolation, T_i = 1 for unclaimed points (F_G(x_i) / |grad| > R_i),
+//     P_i = A_i T_i / sum_j A_j T_j (eq. 1); on the first iteration T_i = 1;
+//  5. the candidate pool (candidates.h) drawn by P, filtered to those that intersect or touch G
+//     (the candidate's centre or one of 16 surface samples in a grid cell whose centre has
+//     F_G / |grad| < h, one cell) except while level 1 is being built;
+//  6. scoring of the whole pool (scoring.h, eq. 2 and 3), best first;
+//  7. beautification of the best (beautify.h, eq. 4);
+//  8. sign by S_u against S_d (section 3.3.2; alpha against the beautified subvolume, d_i =
+//     |F_s(x_i)| / |grad F_s|), then the guards: the outer-shell guard (the subvolume must change
+//     at least 1 in 1,000 of G's exterior surface cells, the exterior found by flood fill from the
+//     grid border) and the monotonicity guard (it must not lower the matched fraction of M, a
+//     point being matched when |F_G(x_i)| / |grad| <= R_i); a candidate that fails is replaced by
+//     the next best, up to `max_guard_tries`;
+//  9. the element (mirrored in the symmetry plane when one was found and the subvolume is not
+//     itself symmetric) is rounded to float32 as the files store it and added to G; points whose
+//     influence sphere meets its surface take it as parent when it is the smaller (R_i = min(R_i,
+//     gamma * its primitive's box diagonal): a long box beautified short must not grow R) and
+//     every point within R_i of its surface or inside it is visited.
+// Level 1 repeats iterations until `visited_fraction` of M (by weight) is visited; every later
+// level is one iteration. Stopping rules, in the order tested: the matched fraction reaches
+// `matched_fraction_stop`; sum A_i T_i = 0; no candidate; the best score under
+// `min_relative_score` of level 1's first; a subvolume's normalized volume under `min_volume`; no
+// candidate passing the guards; `max_levels` levels.
+//
+// Normalized volume (eq. 6): the beautified subvolume's volume (the fraction of a 24^3 midpoint
+// lattice over its clip box where F_s < 0, times the box's volume) over the model's box volume
+// (each axis at least 1% of the diagonal), clamped to [1e-9, 1]; a mirrored pair counts twice.
+// The `min_volume` stop tests the basic primitive's closed-form volume, before beautifying.
+// Individual entropy: H_1 = sum over level 1's subvolumes of -log V, H_a = H_(a-1) - log V_a.
+//
+// Determinism: one Rng seeded by `seed` drives every draw; the CPU path gives the same spectrum
+// bits for the same mesh, seed and options whatever the thread count. The GPU path makes the same
+// choices wherever candidate scores differ by more than the scorers' agreed tolerance.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "coab/abstraction/beautify.h"
+#include "coab/abstraction/candidates.h"
+#include "coab/abstraction/scoring.h"
+#include "coab/core/result.h"
+#include "coab/implicit/spectrum.h"
+#include "coab/mesh/triangle_mesh.h"
+
+namespace coab::gpu {
+class Context;
+}
+
+namespace coab::abstraction {
+
+enum class PointSource : std::uint8_t { kSurfaceSamples = 0, kVertices = 1 };
+enum class Backend : std::uint8_t { kCpu = 0, kGpu = 1 };
+
+struct SpectrumOptions {
+  std::uint64_t seed = 1;
+  double gamma = 0.05;  // R_i = gamma * D_p; in (0, 1]
+  int grid = 64;        // diffusion cells on the longest axis; [8, 256]
+  PointSource points = PointSource::kSurfaceSamples;
+  int surface_points = 20000;  // |M| for kSurfaceSamples; [100, 1,000,000]
+  PoolOptions pool;            // pool.pool_size: 50,000 by default (paper 25K-100K)
+  ScoringOptions scoring;      // scoring.area_exponent: k = 3 (paper: 1)
+  BeautifyOptions beautify;
+  bool beautify_faces = true;  // false: subvolumes are the basic primitives
+  bool guards = true;          // outer-shell and monotonicity guards
+  bool symmetry = true;        // mirrored pairs in a global symmetry plane
+  int max_guard_tries = 20;
+  double visited_fraction = 0.75;
+  int max_level_one_subvolumes = 32;
+  double matched_fraction_stop = 0.98;
+  double min_relative_score = 1e-3;
+  double min_volume = 1e-5;
+  int max_levels = 24;
+  double hidden_fraction = 1e-3;  // outer-shell guard: fraction of exterior surface cells
+  int fidelity_samples = 10000;   // samples per surface for Chamfer / Hausdorff; 0 = skip
+  int fidelity_resolution = 96;   // tessellation of each level for fidelity
+  Backend backend = Backend::kCpu;
+  int threads = 0;
+};
+
+// Errors: kInvalidArgument naming the option and its range.
+Status validateSpectrumOptions(const SpectrumOptions& options);
+
+struct LevelReport {
+  int subvolumes = 0;  // elements added at this level (a mirrored pair counts 1)
+  implicit::Sign sign = implicit::Sign::kPositive;  // of the level's last element
+  bool mirrored = false;
+  double volume = 0.0;    // normalized volume added (or removed) at this level
+  double entropy = 0.0;   // individual entropy H_a (eq. 6)
+  double chamfer = -1.0;  // fidelity to the original (fidelity.h); -1 when skipped
+  double hausdorff95 = -1.0;
+  double score = 0.0;             // winning score (eq. 2) of the level's last element
+  double matched_fraction = 0.0;  // after the level
+  double visited_fraction = 0.0;
+  int candidates = 0;  // candidates scored for the level's last element
+  int guard_rejections = 0;
+  std::string construction;  // constructionName of the level's last element
+  double seconds = 0.0;
+};
+
+struct SpectrumReport {
+  std::vector<LevelReport> levels;
+  std::string stop_reason;
+  double seconds = 0.0;
+  int points = 0;
+  int symmetry_planes = 0;
+  std::string backend;  // "cpu" or "gpu"
+  // Winners per construction over all levels, in Construction order.
+  int construction_wins[kConstructionCount] = {};
+};
+
+// Progress callback: called after every iteration (level being built, iterations so far within
+// it, the report so far).
+using SpectrumProgress = std::function<void(int level, int iteration, const SpectrumReport&)>;
+
+// Builds the spectrum of `mesh`. `context` is used for Backend::kGpu (must then be non-null).
+// Errors: validateSpectrumOptions; kEmpty (no level could be built: the report says why);
+// kGpuError / kUnsupported (GPU backend); kLimitExceeded.
+Result<implicit::Spectrum> buildSpectrum(const mesh::TriangleMesh& mesh,
+                                         const SpectrumOptions& options,
+                                         SpectrumReport* report = nullptr,
+                                         const SpectrumProgress& progress = {},
+                                         const gpu::Context* context = nullptr);
+
+}  // namespace coab::abstraction

@@ -1,0 +1,802 @@
+// The spectrum builder: the level loop of Yumer and Kara 2012, section 3.3 (3.3.1 primitive
+// fitting, 3.3.2 construction of the abstraction geometry, "Computation of the Initial
+// Abstraction"), with the rules DESIGN.md section 5 settles. See spectrum_builder.h for the steps.
+//
+// Incremental evaluation. G is combined element by element in order (geometry.h), so F_G after a
+// new element is a function of F_G before it and the element's F_s only. The builder keeps F_G at
+// every grid cell centre and at every point of M, and folds each accepted element into both with
+// exactly the arithmetic of AbstractionGeometry::evaluate: no level re-evaluates the whole of G.
+#include "coab/abstraction/spectrum_builder.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <new>
+#include <numeric>
+#include <string>
+#include <thread>
+
+#include <glm/geometric.hpp>
+
+#include "coab/abstraction/fidelity.h"
+#include "coab/abstraction/point_set.h"
+#include "coab/abstraction/symmetry.h"
+#include "coab/diffusion/gpu_solver.h"
+#include "coab/diffusion/grid.h"
+#include "coab/diffusion/solver.h"
+#include "coab/implicit/tessellate.h"
+
+namespace coab::abstraction {
+
+namespace {
+
+using implicit::CompiledSubvolume;
+using implicit::Element;
+using implicit::Sign;
+using Clock = std::chrono::steady_clock;
+
+const double kInf = std::numeric_limits<double>::infinity();
+const double kExpMinusOne = std::exp(-1.0);
+
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+int resolveThreads(int threads) {
+  if (threads > 0) return threads;
+  const unsigned hw = std::thread::hardware_concurrency();
+  return hw == 0 ? 1 : static_cast<int>(std::min(hw, 64u));
+}
+
+// Runs fn(begin, end) over [0, n) in `threads` contiguous chunks. Results must not depend on the
+// split (every use writes per-index outputs only).
+template <typename Fn>
+void parallelFor(std::size_t n, int threads, const Fn& fn) {
+  const std::size_t t = std::min<std::size_t>(static_cast<std::size_t>(threads), (n + 4095) / 4096);
+  if (t <= 1) {
+    fn(std::size_t{0}, n);
+    return;
+  }
+  std::vector<std::thread> pool;
+  pool.reserve(t - 1);
+  const std::size_t chunk = (n + t - 1) / t;
+  for (std::size_t i = 1; i < t; ++i) {
+    const std::size_t b = i * chunk, e = std::min(n, b + chunk);
+    if (b < e) pool.emplace_back([&fn, b, e] { fn(b, e); });
+  }
+  fn(0, std::min(n, chunk));
+  for (std::thread& th : pool)
+    th.join();
+}
+
+// F_G at a point and the gradient magnitude of the term that defines it there. |f| / g is the
+// first-order distance to G's surface the builder uses wherever DESIGN.md compares a distance with
+// R_i or a cell size: for a planar face term it is the exact offset along the face's gradient,
+// and unlike |F| / L_G it is not spoiled by one steep face elsewhere in G. g >= 1 (every term of
+// F_s has a gradient of norm >= 1: planar faces sqrt(1 + |G|^2), profiles sqrt(1 + R'^2), the
+// clip-box distance 1), so |f| / g <= |f|.
+struct FieldValue {
+  double f = kInf;
+  double g = 1.0;
+  double distance() const { return std::abs(f) / g; }
+};
+
+// F_s and its gradient norm (at least 1, see above) at x.
+FieldValue subvolumeValue(const CompiledSubvolume& cs, const glm::dvec3& x) {
+  glm::dvec3 grad;
+  const double v = implicit::evaluateSubvolume(cs, x, &grad);
+  return {v, std::max(1.0, glm::length(grad))};
+}
+
+// One element ready to fold into cached values, with the arithmetic of
+// AbstractionGeometry::evaluate (so the cached F is bit for bit the geometry's).
+struct FoldElement {
+  CompiledSubvolume subvolume;
+  Sign sign = Sign::kPositive;
+  double blend = 0.0;
+  bool mirrored = false;
+  implicit::MirrorPlane mirror;
+
+  // F_s at x and at its mirror image (f = kInf when not mirrored); a reflection keeps |grad|.
+  void values(const glm::dvec3& x, FieldValue& direct, FieldValue& image) const {
+    direct = subvolumeValue(subvolume, x);
+    image = mirrored ? subvolumeValue(subvolume, mirror.reflect(x)) : FieldValue{};
+  }
+  FieldValue fold(FieldValue cur, const glm::dvec3& x) const {
+    FieldValue v[2];
+    values(x, v[0], v[1]);
+    for (int half = 0; half < (mirrored ? 2 : 1); ++half) {
+      if (cur.f == kInf) {
+        if (sign == Sign::kPositive) cur = v[half];  // the first element is positive (validated)
+        continue;
+      }
+      double w = 1.0;  // weight of the current value in the blend
+      if (sign == Sign::kPositive) {
+        cur.f = implicit::smoothMin(cur.f, v[half].f, blend, &w);
+      } else {
+        cur.f = implicit::smoothMax(cur.f, -v[half].f, blend, &w);
+      }
+      cur.g = w * cur.g + (1.0 - w) * v[half].g;
+    }
+    return cur;
+  }
+  // First-order distance to the element's surface (the nearer of the pair).
+  double surfaceDistance(const glm::dvec3& x) const {
+    FieldValue v[2];
+    values(x, v[0], v[1]);
+    return mirrored ? std::min(v[0].distance(), v[1].distance()) : v[0].distance();
+  }
+  bool inside(const glm::dvec3& x) const {
+    FieldValue v[2];
+    values(x, v[0], v[1]);
+    return v[0].f < 0.0 || (mirrored && v[1].f < 0.0);
+  }
+};
+
+Result<FoldElement> makeFold(const Element& e) {
+  Result<CompiledSubvolume> cs = implicit::compileSubvolume(e.subvolume);
+  if (!cs.ok()) return cs.error();
+  FoldElement f;
+  f.subvolume = *cs;
+  f.sign = e.sign;
+  f.blend = e.blend_radius;
+  f.mirrored = e.mirrored;
+  f.mirror = e.mirror;
+  return f;
+}
+
+// The diagonal of a primitive's local bounding box: D_p of the points it parents.
+double boxDiagonal(const implicit::Primitive& p) {
+  return 2.0 * glm::length(implicit::localBounds(p).half);
+}
+
+class Builder {
+ public:
+  Builder(const mesh::TriangleMesh& mesh, const SpectrumOptions& options,
+          const gpu::Context* context)
+      : mesh_(mesh),
+        o_(options),
+        context_(context),
+        threads_(resolveThreads(options.threads)),
+        rng_(options.seed) {}
+
+  Result<implicit::Spectrum> run(SpectrumReport& report, const SpectrumProgress& progress);
+
+ private:
+  Status prepare(SpectrumReport& report);
+  Status computeWeights(std::vector<double>& at, bool& all_zero);
+  void computeCovered();
+  double matchedFraction(const std::vector<FieldValue>& point_f) const;
+  std::vector<std::uint8_t> exteriorSurface(const std::vector<FieldValue>& cell_f) const;
+  bool intersectsG(const implicit::Primitive& p) const;
+  bool isSelfSymmetric(const implicit::Subvolume& s, const CompiledSubvolume& cs) const;
+  double normalizedVolume(double volume) const;
+  Status measureLevel(implicit::Spectrum& spectrum, LevelReport& level);
+
+  // One iteration: finds, checks and applies one element. `level_one` while level 1 is built.
+  // Returns false (with `stop` set) when the spectrum ends.
+  Result<bool> iterate(bool level_one, LevelReport& level, std::string& stop);
+
+  const mesh::TriangleMesh& mesh_;
+  SpectrumOptions o_;
+  const gpu::Context* context_;
+  int threads_;
+  Rng rng_;
+
+  implicit::ModelTransform transform_;
+  mesh::Aabb bbox_;
+  double box_volume_ = 1.0;
+  PointSet m_;
+  std::vector<double> radius_;
+  std::vector<FieldValue> point_f_;
+  std::vector<std::uint8_t> visited_;
+  diffusion::GridSpec grid_;
+  std::vector<glm::dvec3> centers_;
+  std::vector<FieldValue> cell_f_;
+  std::vector<std::uint8_t> covered_;
+  std::unique_ptr<diffusion::DiffusionSolver> solver_;
+  std::unique_ptr<CandidateScorer> scorer_;
+  bool has_plane_ = false;
+  implicit::MirrorPlane plane_;
+
+  std::vector<Element> elements_;
+  double first_score_ = 0.0;
+  int wins_[kConstructionCount] = {};
+  PointSet reference_;  // fidelity samples of the original
+};
+
+Status Builder::prepare(SpectrumReport& report) {
+  Result<implicit::ModelTransform> t = normalizingTransform(mesh_.bbox);
+  if (!t.ok()) return t.error();
+  transform_ = *t;
+  bbox_ = normalizedBounds(mesh_.bbox, transform_);
+  const glm::dvec3 ext = glm::max(bbox_.extent(), glm::dvec3(0.01));  // flat models: 1% thick
+  box_volume_ = ext.x * ext.y * ext.z;
+
+  // Step 1: the point set M, densified when the spacing exceeds R / 2 (R = gamma at the start).
+  if (o_.points == PointSource::kVertices) {
+    Result<PointSet> v = vertexPoints(mesh_, transform_);
+    if (!v.ok()) return v.error();
+    m_ = std::move(*v);
+  } else {
+    const double area = mesh_.surface_area / (transform_.scale * transform_.scale);
+    const double spacing = 0.5 * o_.gamma;
+    const double needed = std::ceil(area / (spacing * spacing));
+    const int count =
+        static_cast<int>(std::clamp(needed, static_cast<double>(o_.surface_points), 1000000.0));
+    Result<PointSet> s = sampleSurface(mesh_, transform_, count, o_.seed);
+    if (!s.ok()) return s.error();
+    m_ = std::move(*s);
+  }
+  const std::size_t n = m_.size();
+  report.points = static_cast<int>(n);
+  try {
+    radius_.assign(n, o_.gamma * 1.0);  // parent: the model's box, diagonal 1
+    point_f_.assign(n, FieldValue{});
+    visited_.assign(n, 0);
+  } catch (const std::bad_alloc&) {
+    return makeError(ErrorCode::kLimitExceeded, "spectrum: out of memory for the point set");
+  }
+
+  if (o_.symmetry) {
+    const std::vector<SymmetryPlane> planes = findSymmetryPlanes(m_);
+    report.symmetry_planes = static_cast<int>(planes.size());
+    if (!planes.empty()) {
+      has_plane_ = true;
+      plane_ = planes.front().plane;
+    }
+  }
+
+  // Steps 2-3: the diffusion grid and its solver, reused by every level.
+  Result<diffusion::GridSpec> g = diffusion::makeGrid(bbox_.min, bbox_.max, o_.grid, 0.05);
+  if (!g.ok()) return g.error();
+  grid_ = *g;
+  const std::size_t cells = grid_.cellCount();
+  try {
+    centers_.resize(cells);
+    cell_f_.assign(cells, FieldValue{});
+    covered_.assign(cells, 0);
+  } catch (const std::bad_alloc&) {
+    return makeError(ErrorCode::kLimitExceeded, "spectrum: out of memory for the grid");
+  }
+  for (int z = 0; z < grid_.dims.z; ++z) {
+    for (int y = 0; y < grid_.dims.y; ++y) {
+      for (int x = 0; x < grid_.dims.x; ++x)
+        centers_[grid_.index(x, y, z)] = grid_.cellCenter(x, y, z);
+    }
+  }
+  diffusion::SolveOptions solve;
+  solve.threads = o_.threads;
+  ScoringOptions scoring = o_.scoring;
+  scoring.threads = o_.threads;
+  if (o_.backend == Backend::kGpu) {
+    if (!context_)
+      return makeError(ErrorCode::kInvalidArgument, "spectrum: GPU backend without a context");
+    auto s = diffusion::GpuDiffusionSolver::create(*context_, grid_, solve);
+    if (!s.ok()) return s.error();
+    solver_ = std::move(*s);
+    auto sc = createGpuScorer(*context_, scoring);
+    if (!sc.ok()) return sc.error();
+    scorer_ = std::move(*sc);
+    report.backend = "gpu";
+  } else {
+    auto s = diffusion::CpuDiffusionSolver::create(grid_, solve);
+    if (!s.ok()) return s.error();
+    solver_ = std::move(*s);
+    auto sc = createCpuScorer(scoring);
+    if (!sc.ok()) return sc.error();
+    scorer_ = std::move(*sc);
+    report.backend = "cpu";
+  }
+
+  if (o_.fidelity_samples > 0) {
+    Result<PointSet> r = sampleSurface(mesh_, transform_, o_.fidelity_samples, o_.seed + 1);
+    if (!r.ok()) return r.error();
+    reference_ = std::move(*r);
+  }
+  return Status::Ok();
+}
+
+// Which cell centres lie inside some influence sphere (step 2's "matched" test).
+void Builder::computeCovered() {
+  std::fill(covered_.begin(), covered_.end(), std::uint8_t{0});
+  const double h = grid_.cell_size;
+  for (std::size_t i = 0; i < m_.size(); ++i) {
+    const glm::dvec3& x = m_.positions[i];
+    const double r = radius_[i];
+    const glm::ivec3 lo = glm::clamp(glm::ivec3(glm::floor((x - r - grid_.origin) / h - 0.5)),
+                                     glm::ivec3(0), grid_.dims - 1);
+    const glm::ivec3 hi = glm::clamp(glm::ivec3(glm::ceil((x + r - grid_.origin) / h - 0.5)),
+                                     glm::ivec3(0), grid_.dims - 1);
+    const double r2 = r * r;
+    for (int cz = lo.z; cz <= hi.z; ++cz) {
+      for (int cy = lo.y; cy <= hi.y; ++cy) {
+        for (int cx = lo.x; cx <= hi.x; ++cx) {
+          const std::size_t c = grid_.index(cx, cy, cz);
+          const glm::dvec3 d = centers_[c] - x;
+          if (glm::dot(d, d) <= r2) covered_[c] = 1;
+        }
+      }
+    }
+  }
+}
+
+// Steps 2-4: A_i T_i for every point (the unnormalized eq. 1).
+Status Builder::computeWeights(std::vector<double>& at, bool& all_zero) {
+  const std::size_t n = m_.size();
+  std::vector<double> t(n, 1.0);
+  if (!elements_.empty()) {
+    computeCovered();
+    diffusion::BoundaryConditions bc = diffusion::BoundaryConditions::allFree(grid_);
+    const double half = 0.5 * grid_.cell_size;
+    const glm::ivec3 d = grid_.dims;
+    for (int z = 0; z < d.z; ++z) {
+      for (int y = 0; y < d.y; ++y) {
+        for (int x = 0; x < d.x; ++x) {
+          const std::size_t c = grid_.index(x, y, z);
+          bool surface = cell_f_[c].distance() < half;
+          const bool in = cell_f_[c].f < 0.0;
+          auto differs = [&](int nx, int ny, int nz) {
+            return (cell_f_[grid_.index(nx, ny, nz)].f < 0.0) != in;
+          };
+          surface = surface || (x > 0 && differs(x - 1, y, z)) ||
+                    (x + 1 < d.x && differs(x + 1, y, z)) || (y > 0 && differs(x, y - 1, z)) ||
+                    (y + 1 < d.y && differs(x, y + 1, z)) || (z > 0 && differs(x, y, z - 1)) ||
+                    (z + 1 < d.z && differs(x, y, z + 1));
+          if (surface) bc.setDirichlet(c, covered_[c] ? 0.0f : 1.0f);
+        }
+      }
+    }
+    diffusion::Solution solution;
+    COAB_TRY(solver_->solve(bc, solution));
+    COAB_TRY(solver_->interpolate(m_.positions, t));
+    for (std::size_t i = 0; i < n; ++i) {
+      t[i] = std::clamp(t[i], 0.0, 1.0);
+      // Unclaimed: outside G, and the influence sphere does not reach G's surface.
+      if (point_f_[i].f > 0.0 && point_f_[i].distance() > radius_[i]) t[i] = 1.0;
+    }
+  }
+  at.resize(n);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    at[i] = m_.weights[i] * t[i];
+    sum += at[i];
+  }
+  all_zero = !(sum > 0.0);
+  if (!all_zero) {
+    for (double& v : at)
+      v /= sum;
+  }
+  return Status::Ok();
+}
+
+double Builder::matchedFraction(const std::vector<FieldValue>& point_f) const {
+  double matched = 0.0;
+  for (std::size_t i = 0; i < m_.size(); ++i) {
+    if (point_f[i].f != kInf && point_f[i].distance() <= radius_[i]) {
+      matched += m_.weights[i];
+    }
+  }
+  return matched;
+}
+
+// Cells outside G reachable from the grid border through cells outside G (flood fill), that
+// touch a cell inside G across a face: the exterior surface an outside observer sees.
+std::vector<std::uint8_t> Builder::exteriorSurface(const std::vector<FieldValue>& cell_f) const {
+  const glm::ivec3 d = grid_.dims;
+  const std::size_t cells = grid_.cellCount();
+  std::vector<std::uint8_t> exterior(cells, 0);
+  std::vector<std::uint32_t> stack;
+  auto push = [&](int x, int y, int z) {
+    const std::size_t c = grid_.index(x, y, z);
+    if (!exterior[c] && !(cell_f[c].f < 0.0)) {
+      exterior[c] = 1;
+      stack.push_back(static_cast<std::uint32_t>(c));
+    }
+  };
+  for (int z = 0; z < d.z; ++z) {
+    for (int y = 0; y < d.y; ++y) {
+      for (int x = 0; x < d.x; ++x) {
+        if (x == 0 || y == 0 || z == 0 || x == d.x - 1 || y == d.y - 1 || z == d.z - 1)
+          push(x, y, z);
+      }
+    }
+  }
+  while (!stack.empty()) {
+    const std::uint32_t c = stack.back();
+    stack.pop_back();
+    const int x = static_cast<int>(c % d.x), y = static_cast<int>((c / d.x) % d.y),
+              z = static_cast<int>(c / (static_cast<std::size_t>(d.x) * d.y));
+    if (x > 0) push(x - 1, y, z);
+    if (x + 1 < d.x) push(x + 1, y, z);
+    if (y > 0) push(x, y - 1, z);
+    if (y + 1 < d.y) push(x, y + 1, z);
+    if (z > 0) push(x, y, z - 1);
+    if (z + 1 < d.z) push(x, y, z + 1);
+  }
+  std::vector<std::uint8_t> surface(cells, 0);
+  for (int z = 0; z < d.z; ++z) {
+    for (int y = 0; y < d.y; ++y) {
+      for (int x = 0; x < d.x; ++x) {
+        const std::size_t c = grid_.index(x, y, z);
+        if (!exterior[c]) continue;
+        auto in = [&](int nx, int ny, int nz) { return cell_f[grid_.index(nx, ny, nz)].f < 0.0; };
+        surface[c] = (x > 0 && in(x - 1, y, z)) || (x + 1 < d.x && in(x + 1, y, z)) ||
+                     (y > 0 && in(x, y - 1, z)) || (y + 1 < d.y && in(x, y + 1, z)) ||
+                     (z > 0 && in(x, y, z - 1)) || (z + 1 < d.z && in(x, y, z + 1));
+      }
+    }
+  }
+  return surface;
+}
+
+// Step 5's filter: the candidate's centre or one of 16 surface samples lies in a grid cell whose
+// centre is inside G or within one cell of it (F_G / L_G < h), so that a part meeting G's surface
+// (a leg under a seat) counts as intersecting it.
+bool Builder::intersectsG(const implicit::Primitive& p) const {
+  const double touch = grid_.cell_size;
+  auto inside = [&](const glm::dvec3& x) {
+    const glm::ivec3 c = glm::clamp(glm::ivec3(glm::floor((x - grid_.origin) / grid_.cell_size)),
+                                    glm::ivec3(0), grid_.dims - 1);
+    const FieldValue& v = cell_f_[grid_.index(c.x, c.y, c.z)];
+    return v.f < 0.0 || v.distance() < touch;
+  };
+  if (inside(p.frame.origin)) return true;
+  for (const implicit::SurfaceSample& s : implicit::surfaceSamples(p, 16)) {
+    if (inside(s.position)) return true;
+  }
+  return false;
+}
+
+// A subvolume is its own mirror image when F_s agrees with its reflection within 1% of the
+// diagonal (|F_s(M y) - F_s(y)| / L_s <= 0.01) at 64 surface samples y of its primitive and at
+// 125 points of a lattice over its clip box.
+bool Builder::isSelfSymmetric(const implicit::Subvolume& s, const CompiledSubvolume& cs) const {
+  std::vector<glm::dvec3> probes;
+  for (const implicit::SurfaceSample& q : implicit::surfaceSamples(s.primitive, 64)) {
+    probes.push_back(q.position);
+  }
+  for (int i = 0; i < 125; ++i) {
+    const glm::dvec3 u(i % 5, (i / 5) % 5, i / 25);
+    probes.push_back(cs.frame.toWorld(cs.clip.center + cs.clip.half * (u / 2.0 - 1.0)));
+  }
+  for (const glm::dvec3& y : probes) {
+    const double a = implicit::evaluateSubvolume(cs, y, nullptr);
+    const double b = implicit::evaluateSubvolume(cs, plane_.reflect(y), nullptr);
+    if (std::abs(a - b) / cs.lipschitz > 0.01) return false;
+  }
+  return true;
+}
+
+// The volume of the beautified subvolume {F_s < 0}: the fraction of the midpoints of a 24^3
+// lattice over its clip box (which holds it) with F_s < 0, times the box's volume.
+double subvolumeVolume(const CompiledSubvolume& cs) {
+  constexpr int n = 24;
+  int inside = 0;
+  for (int i = 0; i < n * n * n; ++i) {
+    const glm::dvec3 u(i % n, (i / n) % n, i / (n * n));
+    const glm::dvec3 local = cs.clip.center + cs.clip.half * (2.0 * (u + 0.5) / double(n) - 1.0);
+    if (implicit::evaluateSubvolume(cs, cs.frame.toWorld(local), nullptr) < 0.0) ++inside;
+  }
+  const glm::dvec3 size = 2.0 * cs.clip.half;
+  return size.x * size.y * size.z * inside / double(n * n * n);
+}
+
+double Builder::normalizedVolume(double volume) const {
+  return std::clamp(volume / box_volume_, 1e-9, 1.0);
+}
+
+Status Builder::measureLevel(implicit::Spectrum& spectrum, LevelReport& level) {
+  if (o_.fidelity_samples <= 0) return Status::Ok();
+  Result<implicit::AbstractionGeometry> g =
+      implicit::geometryAtLevel(spectrum, spectrum.levelCount());
+  if (!g.ok()) return g.error();
+  implicit::TessellationOptions to;
+  to.resolution = o_.fidelity_resolution;
+  to.threads = o_.threads;
+  to.optimize = false;
+  to.normals = false;
+  Result<implicit::Tessellation> t = implicit::tessellate(*g, to);
+  if (!t.ok()) return Status::Ok();  // no surface at this resolution: fidelity stays -1
+  Result<PointSet> s =
+      sampleTriangles(t->positions, t->triangles, o_.fidelity_samples, o_.seed + 2);
+  if (!s.ok()) return Status::Ok();
+  Result<Fidelity> f = measureFidelity(s->positions, reference_.positions);
+  if (!f.ok()) return f.error();
+  level.chamfer = f->chamfer;
+  level.hausdorff95 = f->hausdorff95;
+  return Status::Ok();
+}
+
+Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& stop) {
+  std::vector<double> at;
+  bool all_zero = false;
+  COAB_TRY(computeWeights(at, all_zero));
+  if (all_zero) {
+    stop = "every point is explained (sum of A_i T_i is 0)";
+    return false;
+  }
+  Result<AliasTable> table = AliasTable::build(at);
+  if (!table.ok()) return table.error();
+  Result<std::vector<Candidate>> pool =
+      generatePool(m_.positions, m_.normals, *table, o_.pool, rng_);
+  if (!pool.ok()) return pool.error();
+  std::vector<Candidate> candidates;
+  if (level_one || elements_.empty()) {
+    candidates = std::move(*pool);
+  } else {
+    std::vector<std::uint8_t> keep(pool->size(), 0);
+    parallelFor(pool->size(), threads_, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i)
+        keep[i] = intersectsG((*pool)[i].primitive) ? 1 : 0;
+    });
+    for (std::size_t i = 0; i < pool->size(); ++i) {
+      if (keep[i]) candidates.push_back((*pool)[i]);
+    }
+  }
+  if (candidates.empty()) {
+    stop = "no candidate intersects the abstraction";
+    return false;
+  }
+
+  // Step 6: score the whole pool.
+  ScoringPoints sp;
+  sp.positions = m_.positions;
+  sp.radius = radius_;
+  sp.impact = at;
+  COAB_TRY(scorer_->setPoints(sp));
+  std::vector<implicit::Primitive> prims(candidates.size());
+  for (std::size_t i = 0; i < candidates.size(); ++i)
+    prims[i] = candidates[i].primitive;
+  std::vector<CandidateScore> scores(candidates.size());
+  COAB_TRY(scorer_->score(prims, scores));
+  std::vector<std::uint32_t> order(candidates.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return scores[a].score > scores[b].score;
+  });
+  level.candidates = static_cast<int>(candidates.size());
+  const double best = scores[order[0]].score;
+  if (!(best > 0.0)) {
+    stop = "no candidate has a positive score";
+    return false;
+  }
+  if (first_score_ > 0.0 && best < o_.min_relative_score * first_score_) {
+    stop = "best score under " + std::to_string(o_.min_relative_score) + " of level 1's";
+    return false;
+  }
+
+  const double matched_before = elements_.empty() ? 0.0 : matchedFraction(point_f_);
+  const std::vector<std::uint8_t> shell_before =
+      elements_.empty() || !o_.guards ? std::vector<std::uint8_t>{} : exteriorSurface(cell_f_);
+  std::size_t shell_count = 0;
+  for (std::uint8_t v : shell_before)
+    shell_count += v;
+
+  const int tries = std::min<int>(o_.max_guard_tries, static_cast<int>(order.size()));
+  for (int attempt = 0; attempt < tries; ++attempt) {
+    const std::uint32_t ci = order[static_cast<std::size_t>(attempt)];
+    if (!(scores[ci].score > 0.0)) break;
+    const implicit::Primitive& prim = candidates[ci].primitive;
+    if (normalizedVolume(implicit::volume(prim)) < o_.min_volume) {
+      stop = "subvolume volume under " + std::to_string(o_.min_volume);
+      return false;
+    }
+
+    // Step 7: beautify.
+    Element element;
+    if (o_.beautify_faces) {
+      Result<implicit::Subvolume> s = beautify(prim, m_.positions, radius_, rng_, o_.beautify);
+      if (!s.ok()) return s.error();
+      element.subvolume = *s;
+    } else {
+      element.subvolume = implicit::Subvolume::fromPrimitive(prim);
+    }
+    implicit::quantizeToFloat32(element);
+    Result<FoldElement> fold = makeFold(element);
+    if (!fold.ok()) continue;  // rounding broke the frame: take the next candidate
+
+    // Step 8: the sign, by S_u against S_d (alpha against the beautified subvolume).
+    std::vector<FieldValue> fs(m_.size());
+    parallelFor(m_.size(), threads_, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        fs[i] = subvolumeValue(fold->subvolume, m_.positions[i]);
+      }
+    });
+    if (!elements_.empty()) {
+      double su = 0.0, sd = 0.0;
+      for (std::size_t i = 0; i < m_.size(); ++i) {
+        const double d = fs[i].distance();
+        if (d > radius_[i]) continue;
+        const double a = at[i] * (std::exp(-(d / radius_[i]) * (d / radius_[i])) - kExpMinusOne);
+        (point_f_[i].f < 0.0 ? sd : su) += a;
+      }
+      element.sign = su >= sd ? Sign::kPositive : Sign::kNegative;
+    }
+    if (has_plane_ && !isSelfSymmetric(element.subvolume, fold->subvolume)) {
+      element.mirrored = true;
+      element.mirror = plane_;
+      implicit::quantizeToFloat32(element);
+    }
+    fold = makeFold(element);
+    if (!fold.ok() || !implicit::validateElement(element).ok()) continue;
+    const double volume = normalizedVolume(subvolumeVolume(fold->subvolume));
+
+    // The geometry with the element, at the cells and the points.
+    std::vector<FieldValue> cell_new(cell_f_.size()), point_new(m_.size());
+    parallelFor(cell_f_.size(), threads_, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i)
+        cell_new[i] = fold->fold(cell_f_[i], centers_[i]);
+    });
+    parallelFor(m_.size(), threads_, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i)
+        point_new[i] = fold->fold(point_f_[i], m_.positions[i]);
+    });
+
+    if (o_.guards && !elements_.empty()) {
+      const std::vector<std::uint8_t> shell_after = exteriorSurface(cell_new);
+      std::size_t changed = 0;
+      for (std::size_t c = 0; c < shell_after.size(); ++c)
+        changed += shell_after[c] != shell_before[c];
+      if (static_cast<double>(changed) < o_.hidden_fraction * static_cast<double>(shell_count)) {
+        ++level.guard_rejections;
+        continue;  // hidden: changes nothing an outside observer sees
+      }
+      if (matchedFraction(point_new) < matched_before) {
+        ++level.guard_rejections;
+        continue;  // lowers the matched fraction of M
+      }
+    }
+
+    // Step 9: apply, claim and visit. A point takes the new subvolume as parent only when that
+    // shrinks its sphere: a parent is never larger than the one it replaces.
+    const double parent_radius = o_.gamma * boxDiagonal(element.subvolume.primitive);
+    for (std::size_t i = 0; i < m_.size(); ++i) {
+      const double d = fold->surfaceDistance(m_.positions[i]);
+      const bool in = fold->inside(m_.positions[i]);
+      if (d <= radius_[i] || in) visited_[i] = 1;
+      if (d <= radius_[i]) radius_[i] = std::min(radius_[i], parent_radius);
+    }
+    cell_f_ = std::move(cell_new);
+    point_f_ = std::move(point_new);
+    elements_.push_back(element);
+    if (first_score_ <= 0.0) first_score_ = scores[ci].score;
+
+    level.subvolumes += 1;
+    level.sign = element.sign;
+    level.mirrored = element.mirrored;
+    level.volume += (element.mirrored ? 2.0 : 1.0) * volume;
+    level.entropy += (element.mirrored ? 2.0 : 1.0) * -std::log(volume);
+    level.score = scores[ci].score;
+    level.construction = std::string(constructionName(candidates[ci].construction));
+    ++wins_[static_cast<int>(candidates[ci].construction)];
+    return true;
+  }
+  stop = "no candidate passed the guards";
+  return false;
+}
+
+Result<implicit::Spectrum> Builder::run(SpectrumReport& report, const SpectrumProgress& progress) {
+  const Clock::time_point t0 = Clock::now();
+  COAB_TRY(prepare(report));
+  implicit::Spectrum spectrum;
+  spectrum.transform = transform_;
+  spectrum.bbox = bbox_;
+
+  double entropy = 0.0;
+  std::string stop;
+  bool go_on = true;
+  for (int level = 1; go_on && level <= o_.max_levels; ++level) {
+    const Clock::time_point tl = Clock::now();
+    LevelReport lr;
+    const std::size_t first_element = elements_.size();
+    int iteration = 0;
+    for (;;) {
+      Result<bool> r = iterate(level == 1, lr, stop);
+      if (!r.ok()) return r.error();
+      ++iteration;
+      if (!*r) {
+        go_on = false;
+        break;
+      }
+      if (progress) progress(level, iteration, report);
+      if (level > 1) break;
+      double visited = 0.0;
+      for (std::size_t i = 0; i < m_.size(); ++i)
+        visited += visited_[i] ? m_.weights[i] : 0.0;
+      if (visited >= o_.visited_fraction || iteration >= o_.max_level_one_subvolumes) break;
+    }
+    if (elements_.size() == first_element) break;  // nothing added: the spectrum ended
+    implicit::Level out;
+    out.elements.assign(elements_.begin() + static_cast<std::ptrdiff_t>(first_element),
+                        elements_.end());
+    spectrum.levels.push_back(std::move(out));
+    entropy += lr.entropy;
+    lr.entropy = entropy;
+    lr.matched_fraction = matchedFraction(point_f_);
+    double visited = 0.0;
+    for (std::size_t i = 0; i < m_.size(); ++i)
+      visited += visited_[i] ? m_.weights[i] : 0.0;
+    lr.visited_fraction = visited;
+    COAB_TRY(measureLevel(spectrum, lr));
+    lr.seconds = secondsSince(tl);
+    report.levels.push_back(lr);
+    if (progress) progress(level, -1, report);
+    if (go_on && lr.matched_fraction >= o_.matched_fraction_stop) {
+      stop = "matched fraction reached " + std::to_string(o_.matched_fraction_stop);
+      go_on = false;
+    }
+    if (go_on && level == o_.max_levels) stop = "maximum number of levels";
+  }
+  report.stop_reason = stop;
+  for (int k = 0; k < kConstructionCount; ++k)
+    report.construction_wins[k] = wins_[k];
+  report.seconds = secondsSince(t0);
+  if (spectrum.levels.empty()) {
+    return makeError(ErrorCode::kEmpty, "spectrum: no level could be built (" + stop + ")");
+  }
+  return spectrum;
+}
+
+}  // namespace
+
+Status validateSpectrumOptions(const SpectrumOptions& o) {
+  auto bad = [](const std::string& what) {
+    return Status(makeError(ErrorCode::kInvalidArgument, "spectrum options: " + what));
+  };
+  if (!(o.gamma > 0.0 && o.gamma <= 1.0)) return bad("gamma must be in (0, 1]");
+  if (o.grid < 8 || o.grid > diffusion::kMaxCellsPerAxis) return bad("grid must be in [8, 256]");
+  if (o.surface_points < 100 || o.surface_points > 1000000) {
+    return bad("surface points must be in [100, 1000000]");
+  }
+  COAB_TRY(validatePoolOptions(o.pool));
+  COAB_TRY(validateScoringOptions(o.scoring));
+  COAB_TRY(validateBeautifyOptions(o.beautify));
+  if (o.max_guard_tries < 1 || o.max_guard_tries > 1000)
+    return bad("guard tries must be in [1, 1000]");
+  if (!(o.visited_fraction > 0.0 && o.visited_fraction <= 1.0)) {
+    return bad("visited fraction must be in (0, 1]");
+  }
+  if (o.max_level_one_subvolumes < 1 || o.max_level_one_subvolumes > 4096) {
+    return bad("level-one subvolumes must be in [1, 4096]");
+  }
+  if (!(o.matched_fraction_stop > 0.0 && o.matched_fraction_stop <= 1.0)) {
+    return bad("matched fraction stop must be in (0, 1]");
+  }
+  if (!(o.min_relative_score >= 0.0 && o.min_relative_score < 1.0)) {
+    return bad("minimum relative score must be in [0, 1)");
+  }
+  if (!(o.min_volume >= 0.0 && o.min_volume < 1.0)) return bad("minimum volume must be in [0, 1)");
+  if (o.max_levels < 1 || o.max_levels > static_cast<int>(implicit::kMaxLevels)) {
+    return bad("maximum levels must be in [1, 4096]");
+  }
+  if (!(o.hidden_fraction >= 0.0 && o.hidden_fraction < 1.0)) {
+    return bad("hidden fraction must be in [0, 1)");
+  }
+  if (o.fidelity_samples < 0 || o.fidelity_samples > 1000000) {
+    return bad("fidelity samples must be in [0, 1000000]");
+  }
+  if (o.fidelity_resolution < implicit::kMinResolution || o.fidelity_resolution > 512) {
+    return bad("fidelity resolution must be in [4, 512]");
+  }
+  if (o.threads < 0 || o.threads > 256) return bad("threads must be in [0, 256]");
+  return Status::Ok();
+}
+
+Result<implicit::Spectrum> buildSpectrum(const mesh::TriangleMesh& mesh,
+                                         const SpectrumOptions& options, SpectrumReport* report,
+                                         const SpectrumProgress& progress,
+                                         const gpu::Context* context) {
+  COAB_TRY(validateSpectrumOptions(options));
+  if (mesh.triangles.empty())
+    return makeError(ErrorCode::kEmpty, "spectrum: the mesh has no triangle");
+  SpectrumReport local;
+  SpectrumReport& r = report ? *report : local;
+  r = SpectrumReport{};
+  Builder builder(mesh, options, context);
+  return builder.run(r, progress);
+}
+
+}  // namespace coab::abstraction

@@ -1,0 +1,148 @@
+// The level loop (spectrum_builder.h) end to end on hand-made meshes whose abstraction is known:
+// a box is its own most abstract form, an L of two boxes needs two, and the same seed gives the
+// same bytes whatever the thread count. Small pools and grids keep each case well under a second.
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "coab/abstraction/spectrum_builder.h"
+#include "coab/implicit/spectrum_file.h"
+#include "coab/mesh/triangle_mesh.h"
+
+namespace coab::abstraction {
+namespace {
+
+// Appends the 12 triangles of the axis-aligned box [lo, hi], outward oriented.
+void addBox(mesh::RawMesh& raw, const glm::vec3& lo, const glm::vec3& hi) {
+  const std::uint32_t base = static_cast<std::uint32_t>(raw.positions.size());
+  for (int i = 0; i < 8; ++i) {
+    raw.positions.push_back({(i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z});
+  }
+  const std::uint32_t q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                 {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& f : q) {
+    raw.triangles.push_back({base + f[0], base + f[1], base + f[2]});
+    raw.triangles.push_back({base + f[0], base + f[2], base + f[3]});
+  }
+}
+
+mesh::TriangleMesh meshOf(mesh::RawMesh raw) {
+  Result<mesh::TriangleMesh> m = mesh::buildTriangleMesh(std::move(raw));
+  EXPECT_TRUE(m.ok());
+  return std::move(m).value();
+}
+
+SpectrumOptions smallOptions() {
+  SpectrumOptions o;
+  o.surface_points = 3000;
+  o.pool.pool_size = 3000;
+  o.grid = 32;
+  o.beautify.trials = 40;
+  o.fidelity_samples = 3000;
+  o.fidelity_resolution = 48;
+  o.max_levels = 8;
+  return o;
+}
+
+TEST(SpectrumBuilder, ABoxIsItsOwnMostAbstractForm) {
+  // The oriented-box construction puts faces on drawn points, so among 3,000 candidates some box
+  // has its six faces within a small fraction of R of the model's: it scores highest (coverage 1,
+  // every point near its surface), visits every point, and leaves nothing unmatched; the box is its
+  // own mirror image in the model's symmetry planes, so it is not paired. So level 1 is that one
+  // box, beautification moves its faces onto the points, its Chamfer distance is within the
+  // marching-cubes error (cells of 1/48 of the grid's longest side; 1.5% of the diagonal bounds
+  // it), and the spectrum stops on the matched-fraction rule.
+  mesh::RawMesh raw;
+  addBox(raw, {0, 0, 0}, {2.0f, 1.0f, 0.6f});
+  const mesh::TriangleMesh m = meshOf(std::move(raw));
+  SpectrumReport report;
+  Result<implicit::Spectrum> s = buildSpectrum(m, smallOptions(), &report);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  ASSERT_GE(s->levelCount(), 1);
+  EXPECT_EQ(s->levels[0].elements.size(), 1u);
+  EXPECT_EQ(s->levels[0].elements[0].subvolume.primitive.type, implicit::PrimitiveType::kBox);
+  ASSERT_FALSE(report.levels.empty());
+  EXPECT_LT(report.levels[0].chamfer, 0.015);
+  EXPECT_FALSE(s->levels[0].elements[0].mirrored);
+  EXPECT_GE(report.levels[0].matched_fraction, 0.98);
+  EXPECT_EQ(s->levelCount(), 1) << report.stop_reason;
+  // Level 1's entropy is -log V with V the box's normalized volume (about 1).
+  EXPECT_NEAR(report.levels[0].entropy, -std::log(report.levels[0].volume), 1e-12);
+  EXPECT_GT(report.levels[0].volume, 0.9);
+  // The transform maps the frame back to the model: the box diagonal is the model's.
+  EXPECT_NEAR(s->transform.scale, std::sqrt(4.0 + 1.0 + 0.36), 1e-6);
+}
+
+TEST(SpectrumBuilder, AnLShapeNeedsMoreThanOneSubvolume) {
+  // An L of a long bar [0,2]x[0,0.4]x[0,0.4] and an upright [0,0.4]x[0.4,1.6]x[0,0.4]: no single
+  // box matches both, so the spectrum adds subvolumes until the finest level is within 2% of the
+  // diagonal (the two bars as two boxes, or the bounding box minus the empty corner).
+  mesh::RawMesh raw;
+  addBox(raw, {0, 0, 0}, {2.0f, 0.4f, 0.4f});
+  addBox(raw, {0, 0.4f, 0}, {0.4f, 1.6f, 0.4f});
+  const mesh::TriangleMesh m = meshOf(std::move(raw));
+  SpectrumReport report;
+  Result<implicit::Spectrum> s = buildSpectrum(m, smallOptions(), &report);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_GE(s->elementCount(), 2u);
+  ASSERT_FALSE(report.levels.empty());
+  EXPECT_LT(report.levels.back().chamfer, 0.02) << report.stop_reason;
+  // Entropy grows with every level (each adds -log V > 0).
+  for (std::size_t i = 1; i < report.levels.size(); ++i) {
+    EXPECT_GT(report.levels[i].entropy, report.levels[i - 1].entropy);
+  }
+}
+
+TEST(SpectrumBuilder, SameSeedSameBytesWhateverTheThreads) {
+  mesh::RawMesh raw;
+  addBox(raw, {0, 0, 0}, {2.0f, 0.4f, 0.4f});
+  addBox(raw, {0, 0.4f, 0}, {0.4f, 1.6f, 0.4f});
+  const mesh::TriangleMesh m = meshOf(std::move(raw));
+  SpectrumOptions a = smallOptions();
+  a.fidelity_samples = 0;
+  a.max_levels = 3;
+  a.threads = 1;
+  SpectrumOptions b = a;
+  b.threads = 2;
+  Result<implicit::Spectrum> sa = buildSpectrum(m, a);
+  Result<implicit::Spectrum> sb = buildSpectrum(m, b);
+  ASSERT_TRUE(sa.ok() && sb.ok());
+  Result<std::string> ea = implicit::encodeSpectrum(*sa, implicit::Encoding::kBinary);
+  Result<std::string> eb = implicit::encodeSpectrum(*sb, implicit::Encoding::kBinary);
+  ASSERT_TRUE(ea.ok() && eb.ok());
+  EXPECT_EQ(*ea, *eb);
+  // Another seed draws other candidates: the bytes differ.
+  SpectrumOptions c = a;
+  c.seed = 2;
+  Result<implicit::Spectrum> sc = buildSpectrum(m, c);
+  ASSERT_TRUE(sc.ok());
+  Result<std::string> ec = implicit::encodeSpectrum(*sc, implicit::Encoding::kBinary);
+  ASSERT_TRUE(ec.ok());
+  EXPECT_NE(*ea, *ec);
+}
+
+TEST(SpectrumBuilder, OptionsAreValidated) {
+  SpectrumOptions o;
+  EXPECT_TRUE(validateSpectrumOptions(o).ok());
+  o.gamma = 0.0;
+  EXPECT_FALSE(validateSpectrumOptions(o).ok());
+  o = SpectrumOptions{};
+  o.grid = 300;
+  EXPECT_FALSE(validateSpectrumOptions(o).ok());
+  o = SpectrumOptions{};
+  o.pool.pool_size = 0;
+  EXPECT_FALSE(validateSpectrumOptions(o).ok());
+  o = SpectrumOptions{};
+  o.scoring.area_exponent = -1.0;
+  EXPECT_FALSE(validateSpectrumOptions(o).ok());
+  o = SpectrumOptions{};
+  o.backend = Backend::kGpu;  // without a context
+  mesh::RawMesh raw;
+  addBox(raw, {0, 0, 0}, {1, 1, 1});
+  const mesh::TriangleMesh m = meshOf(std::move(raw));
+  EXPECT_FALSE(buildSpectrum(m, o).ok());
+}
+
+}  // namespace
+}  // namespace coab::abstraction
