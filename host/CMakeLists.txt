@@ -6,7 +6,8 @@ add_executable(coabstract
   cmd_convert.cpp
   cmd_export.cpp
   cmd_info_coab.cpp
+  cmd_spectrum.cpp
 )
-target_link_libraries(coabstract PRIVATE coab_diffusion coab_implicit coab_gpu coab_mesh coab_core
+target_link_libraries(coabstract PRIVATE coab_abstraction coab_render coab_diffusion coab_implicit coab_gpu coab_mesh coab_core
                                          CLI11::CLI11
                                          nlohmann_json::nlohmann_json coab_warnings)

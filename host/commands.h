@@ -22,6 +22,8 @@ void addConvertCommand(CLI::App& app, Action& run);
 void addExportCommand(CLI::App& app, Action& run);
 // `bench <kernel>` (cmd_bench.cpp): performance measurements; `bench diffusion` so far.
 void addBenchCommand(CLI::App& app, Action& run);
+// `spectrum MESH -o OUT.coab` (cmd_spectrum.cpp): the abstraction spectrum of one mesh.
+void addSpectrumCommand(CLI::App& app, Action& run);
 
 // `info` for spectrum and scene files (.coab, .coabscene, .json): prints the report of one file
 // (one JSON line with `json`); returns the exit code (0, or 1 when the file is bad).

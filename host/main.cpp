@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   coab::host::addDevicesCommand(app, run);
   coab::host::addConvertCommand(app, run);
   coab::host::addExportCommand(app, run);
+  coab::host::addSpectrumCommand(app, run);
   coab::host::addBenchCommand(app, run);
   try {
     app.parse(argc, argv);

@@ -28,3 +28,15 @@ for spec in "$ROOT"/scenes/examples/*.json; do
   "$BIN" export "$OUT/examples/$name.coab" --level last --format glb -o "$OUT/examples/$name.glb"
 done
 echo "== Wrote $OUT/examples/*.coab and *.glb"
+
+# The abstraction spectrum of each model of the default collection (paper section 3): a .coab
+# file, a JSON report (the last line of --json) and a PNG contact sheet of every level.
+echo "== Spectra of the default collection"
+mkdir -p "$OUT/spectra"
+for mesh in "$ROOT"/scenes/default/*.{obj,glb,gltf,ply,off,stl}; do
+  [[ -f "$mesh" ]] || continue
+  name="$(basename "${mesh%.*}")"
+  "$BIN" spectrum "$mesh" -o "$OUT/spectra/$name.coab" --sheet "$OUT/spectra/$name.png" --json \
+    | tail -n 1 > "$OUT/spectra/$name.json"
+done
+echo "== Wrote $OUT/spectra/*.coab, *.json (per-level report) and *.png (contact sheets)"
