@@ -322,26 +322,31 @@ bool admissible(const Cluster& c, const FacePolynomial& p) {
     const double v = p.coefficients[q];
     if (!std::isfinite(v) || std::abs(v) > implicit::kMaxCoefficientMagnitude) return false;
   }
-  bool any_not_above = false, any_not_below = false;
-  auto visit = [&](double height) {
+  bool any_not_above = false, any_not_below = false, cuts_through = false;
+  // `inner`: the primitive's mid-surface under this node (planar: the clip box's centre along the
+  // normal; lateral: half the primitive's radius).
+  auto visit = [&](double height, double inner) {
     any_not_above = any_not_above || height <= c.hi;
     any_not_below = any_not_below || height >= c.lo;
+    cuts_through = cuts_through || height < inner;
   };
   if (c.kind == FaceKind::kLateral) {
     for (int i = 0; i < kPatchGridLateral; ++i) {
       const double t = -1.0 + 2.0 * i / (kPatchGridLateral - 1);
-      visit(c.frame.base0 + c.frame.base1 * t + implicit::evaluateProfile(p, t, nullptr));
+      const double base = c.frame.base0 + c.frame.base1 * t;
+      visit(base + implicit::evaluateProfile(p, t, nullptr), 0.5 * base);
     }
   } else {
+    const double mid = 0.5 * (c.lo + c.hi);
     for (int i = 0; i < kPatchGridPlanar; ++i) {
       const double s = -1.0 + 2.0 * i / (kPatchGridPlanar - 1);
       for (int j = 0; j < kPatchGridPlanar; ++j) {
         const double t = -1.0 + 2.0 * j / (kPatchGridPlanar - 1);
-        visit(implicit::evaluatePlanar(p, s, t, nullptr, nullptr));
+        visit(implicit::evaluatePlanar(p, s, t, nullptr, nullptr), mid);
       }
     }
   }
-  return any_not_above && any_not_below;
+  return any_not_above && any_not_below && !cuts_through;
 }
 
 struct DegreeFit {

@@ -441,7 +441,10 @@ Result<std::vector<Candidate>> generatePool(std::span<const glm::dvec3> position
   } catch (const std::bad_alloc&) {
     return makeError(ErrorCode::kLimitExceeded, "candidate pool: out of memory");
   }
-  const double r2 = options.locality_radius * options.locality_radius;
+  // Localized draws of the k-th localized slot use the radius locality_radius * {1/2, 1, 2}[k % 3]
+  // (Schnabel et al. localize in octree cells of several sizes): a part's points span anything
+  // from a wheel's tread to a chair leg's whole length (twice the base radius).
+  int localized_slots = 0;
   std::array<glm::dvec3, 5> p, n;
   for (int slot = 0; slot < options.pool_size; ++slot) {
     // The construction furthest behind its share (lowest index on ties).
@@ -455,6 +458,12 @@ Result<std::vector<Candidate>> generatePool(std::span<const glm::dvec3> position
     count[kind] += 1.0;
     const Construction c = static_cast<Construction>(kind);
     const bool local = localized(c, construction_slot);
+    double r2 = 0.0;
+    if (local) {
+      static constexpr double kScale[3] = {0.5, 1.0, 2.0};
+      const double r = options.locality_radius * kScale[localized_slots++ % 3];
+      r2 = r * r;
+    }
     const int draws = drawCount(c);
     for (int attempt = 0; attempt < options.attempts_per_candidate; ++attempt) {
       bool ok = true;

@@ -575,10 +575,27 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
   for (std::uint8_t v : shell_before)
     shell_count += v;
 
-  const int tries = std::min<int>(o_.max_guard_tries, static_cast<int>(order.size()));
-  for (int attempt = 0; attempt < tries; ++attempt) {
-    const std::uint32_t ci = order[static_cast<std::size_t>(attempt)];
+  // Candidates are tried best first. One that resembles an already rejected one (centre within
+  // 5% of the diagonal, volume within 25%) would fail the same way and is skipped without a try:
+  // the top of a pool is often many near-copies of one shape.
+  std::vector<std::pair<glm::dvec3, double>> rejected;
+  auto resemblesRejected = [&](const implicit::Primitive& p) {
+    const double v = implicit::volume(p);
+    for (const auto& [centre, volume] : rejected) {
+      if (glm::length(p.frame.origin - centre) < 0.05 && std::abs(v - volume) <= 0.25 * volume) {
+        return true;
+      }
+    }
+    return false;
+  };
+  int tries = 0;
+  for (std::size_t rank = 0; rank < order.size() && tries < o_.max_guard_tries; ++rank) {
+    const std::uint32_t ci = order[rank];
     if (!(scores[ci].score > 0.0)) break;
+    if (resemblesRejected(candidates[ci].primitive)) continue;
+    ++tries;
+    rejected.emplace_back(candidates[ci].primitive.frame.origin,
+                          implicit::volume(candidates[ci].primitive));  // until it is accepted
     const implicit::Primitive& prim = candidates[ci].primitive;
     if (normalizedVolume(implicit::volume(prim)) < o_.min_volume) {
       stop = "subvolume volume under " + std::to_string(o_.min_volume);
@@ -647,6 +664,20 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
       if (matchedFraction(point_new) < matched_before) {
         ++level.guard_rejections;
         continue;  // lowers the matched fraction of M
+      }
+      if (o_.min_new_shell_matched > 0.0) {
+        std::size_t fresh = 0, fresh_matched = 0;
+        for (std::size_t c = 0; c < shell_after.size(); ++c) {
+          if (shell_after[c] && !shell_before[c]) {
+            ++fresh;
+            fresh_matched += covered_[c];
+          }
+        }
+        if (fresh > 0 && static_cast<double>(fresh_matched) <
+                             o_.min_new_shell_matched * static_cast<double>(fresh)) {
+          ++level.guard_rejections;
+          continue;  // the exterior surface it creates is mostly where the model is not
+        }
       }
     }
 
@@ -771,6 +802,9 @@ Status validateSpectrumOptions(const SpectrumOptions& o) {
   if (!(o.min_volume >= 0.0 && o.min_volume < 1.0)) return bad("minimum volume must be in [0, 1)");
   if (o.max_levels < 1 || o.max_levels > static_cast<int>(implicit::kMaxLevels)) {
     return bad("maximum levels must be in [1, 4096]");
+  }
+  if (!(o.min_new_shell_matched >= 0.0 && o.min_new_shell_matched <= 1.0)) {
+    return bad("minimum matched fraction of the new shell must be in [0, 1]");
   }
   if (!(o.hidden_fraction >= 0.0 && o.hidden_fraction < 1.0)) {
     return bad("hidden fraction must be in [0, 1)");

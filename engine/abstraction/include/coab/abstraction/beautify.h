@@ -39,7 +39,10 @@
 //     implicit::validateSubvolume demands) and its surface is not wholly outside the clip box over
 //     the face's patch: on a 9 x 9 grid of (s, t) in [-1, 1]^2 (lateral: 33 values of t in
 //     [-1, 1]) the height is neither above the clamp range at every node (the face would be
-//     inactive) nor below it at every node (the face would cut the subvolume away);
+//     inactive) nor below it at every node (the face would cut the subvolume away), and at no node
+//     below the primitive's mid-surface (planar: the clip box's centre along the normal; lateral:
+//     half the primitive's radius): a face may move in at most halfway through the primitive, so
+//     that a wavy fit on one side of a thin slab (a chair back) never cuts holes through it;
 //   - the admissible fit of least E is degree d's result (the first one on ties). Degree d is taken
 //     when its E is below the current surface's E by more than max(min_improvement * E, 1e-9 *
 //     |Psi_f|) (for d = 1, by more than 1e-9 * |Psi_f|: the 10% rule is between degrees, and the

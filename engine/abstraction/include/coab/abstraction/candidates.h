@@ -27,7 +27,9 @@
 // Localization (DESIGN.md: an unlocalized cylinder height gave an axle through both wheels of a
 // car): every draw after the first of a cylinder or cone, and of every other oriented box and
 // roof prism (the odd slots of that construction; the even ones span the model), is redrawn, up
-// to `locality_retries` times, until it lies within `locality_radius` of a. Without local boxes,
+// to `locality_retries` times, until it lies within a radius of a: locality_radius times 1/2, 1
+// and 2 on successive localized slots (Schnabel et al. localize in octree cells of several sizes;
+// a single radius of 0.2 could never span a chair leg of length 0.45). Without local boxes,
 // 4 draws on a chair's legs almost always land on different legs, and a block through all four
 // legs beat every single leg. The paper's two constructions are never localized.
 //

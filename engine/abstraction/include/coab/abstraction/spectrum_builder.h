@@ -21,8 +21,12 @@
 //     |F_s(x_i)| / |grad F_s|), then the guards: the outer-shell guard (the subvolume must change
 //     at least 1 in 1,000 of G's exterior surface cells, the exterior found by flood fill from the
 //     grid border) and the monotonicity guard (it must not lower the matched fraction of M, a
-//     point being matched when |F_G(x_i)| / |grad| <= R_i); a candidate that fails is replaced by
-//     the next best, up to `max_guard_tries`;
+//     point being matched when |F_G(x_i)| / |grad| <= R_i), and a third, not in DESIGN.md, the
+//     explained-shell guard: of the exterior surface cells the subvolume creates (exterior surface
+//     after, not before), at least `min_new_shell_matched` must be matched. Without it a block
+//     under a chair's seat, whose faces pass through the four legs and the rails, beat every
+//     single leg, and its empty sides stayed for the rest of the spectrum. All three run with
+//     `guards`; a candidate that fails one is replaced by the next best, up to `max_guard_tries`;
 //  9. the element (mirrored in the symmetry plane when one was found and the subvolume is not
 //     itself symmetric) is rounded to float32 as the files store it and added to G; points whose
 //     influence sphere meets its surface take it as parent when it is the smaller (R_i = min(R_i,
@@ -86,8 +90,11 @@ struct SpectrumOptions {
   double min_volume = 1e-5;
   int max_levels = 24;
   double hidden_fraction = 1e-3;  // outer-shell guard: fraction of exterior surface cells
-  int fidelity_samples = 10000;   // samples per surface for Chamfer / Hausdorff; 0 = skip
-  int fidelity_resolution = 96;   // tessellation of each level for fidelity
+  // Explained-shell guard (a measured departure, docs/SPECTRA.md): at least this fraction of the
+  // exterior surface cells a subvolume creates must be matched; 0 disables it.
+  double min_new_shell_matched = 0.5;
+  int fidelity_samples = 10000;  // samples per surface for Chamfer / Hausdorff; 0 = skip
+  int fidelity_resolution = 96;  // tessellation of each level for fidelity
   Backend backend = Backend::kCpu;
   int threads = 0;
 };
