@@ -121,7 +121,7 @@ target_compile_definitions(coab_abstraction_tests PRIVATE
   COAB_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
 coab_add_test(coab_scoring_gpu_tests LABEL gpu
   ENVIRONMENT COAB_VULKAN_VALIDATION=1
-  SOURCES abstraction/test_scoring_gpu.cpp
+  SOURCES abstraction/test_scoring_gpu.cpp abstraction/test_spectrum_gpu.cpp
   LIBS coab_abstraction coab_implicit coab_gpu coab_mesh)
 
 # CPU contact sheets (engine/render).

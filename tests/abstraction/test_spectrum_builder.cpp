@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "abstraction/spectrum_test_meshes.h"
 #include "coab/abstraction/spectrum_builder.h"
 #include "coab/implicit/spectrum_file.h"
 #include "coab/mesh/triangle_mesh.h"
@@ -13,37 +14,10 @@
 namespace coab::abstraction {
 namespace {
 
-// Appends the 12 triangles of the axis-aligned box [lo, hi], outward oriented.
-void addBox(mesh::RawMesh& raw, const glm::vec3& lo, const glm::vec3& hi) {
-  const std::uint32_t base = static_cast<std::uint32_t>(raw.positions.size());
-  for (int i = 0; i < 8; ++i) {
-    raw.positions.push_back({(i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z});
-  }
-  const std::uint32_t q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
-                                 {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& f : q) {
-    raw.triangles.push_back({base + f[0], base + f[1], base + f[2]});
-    raw.triangles.push_back({base + f[0], base + f[2], base + f[3]});
-  }
-}
-
-mesh::TriangleMesh meshOf(mesh::RawMesh raw) {
-  Result<mesh::TriangleMesh> m = mesh::buildTriangleMesh(std::move(raw));
-  EXPECT_TRUE(m.ok());
-  return std::move(m).value();
-}
-
-SpectrumOptions smallOptions() {
-  SpectrumOptions o;
-  o.surface_points = 3000;
-  o.pool.pool_size = 3000;
-  o.grid = 32;
-  o.beautify.trials = 40;
-  o.fidelity_samples = 3000;
-  o.fidelity_resolution = 48;
-  o.max_levels = 8;
-  return o;
-}
+using testing::addBox;
+using testing::lShape;
+using testing::meshOf;
+using testing::smallOptions;
 
 TEST(SpectrumBuilder, ABoxIsItsOwnMostAbstractForm) {
   // The oriented-box construction puts faces on drawn points, so among 3,000 candidates some box
@@ -78,10 +52,7 @@ TEST(SpectrumBuilder, AnLShapeNeedsMoreThanOneSubvolume) {
   // An L of a long bar [0,2]x[0,0.4]x[0,0.4] and an upright [0,0.4]x[0.4,1.6]x[0,0.4]: no single
   // box matches both, so the spectrum adds subvolumes until the finest level is within 2% of the
   // diagonal (the two bars as two boxes, or the bounding box minus the empty corner).
-  mesh::RawMesh raw;
-  addBox(raw, {0, 0, 0}, {2.0f, 0.4f, 0.4f});
-  addBox(raw, {0, 0.4f, 0}, {0.4f, 1.6f, 0.4f});
-  const mesh::TriangleMesh m = meshOf(std::move(raw));
+  const mesh::TriangleMesh m = lShape();
   SpectrumReport report;
   Result<implicit::Spectrum> s = buildSpectrum(m, smallOptions(), &report);
   ASSERT_TRUE(s.ok()) << s.error().message;
@@ -95,10 +66,7 @@ TEST(SpectrumBuilder, AnLShapeNeedsMoreThanOneSubvolume) {
 }
 
 TEST(SpectrumBuilder, SameSeedSameBytesWhateverTheThreads) {
-  mesh::RawMesh raw;
-  addBox(raw, {0, 0, 0}, {2.0f, 0.4f, 0.4f});
-  addBox(raw, {0, 0.4f, 0}, {0.4f, 1.6f, 0.4f});
-  const mesh::TriangleMesh m = meshOf(std::move(raw));
+  const mesh::TriangleMesh m = lShape();
   SpectrumOptions a = smallOptions();
   a.fidelity_samples = 0;
   a.max_levels = 3;
