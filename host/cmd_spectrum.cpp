@@ -4,7 +4,8 @@
 //
 // Progress goes to stderr (one line per level: level, subvolumes, candidates scored, time, an
 // estimate of the time left) unless --quiet. With --json the last stdout line is one JSON object:
-// file, output, levels, seconds, stop_reason, backend, points, symmetry_planes, construction_wins
+// file, output, levels, seconds, stop_reason, backend, points, symmetry_planes, cpu_fallbacks
+// (GPU backend: pools the device refused, scored on the CPU), construction_wins
 // and per_level (subvolumes, sign, mirrored, volume, entropy, chamfer, hausdorff95, score,
 // matched_fraction, visited_fraction, candidates, guard_rejections, construction, seconds).
 // Exit codes: 0 ok; 1 the mesh cannot be read or no level could be built, or an output cannot be
@@ -227,6 +228,7 @@ int runSpectrum(const SpectrumCliOptions& o) {
     j["backend"] = report.backend;
     j["points"] = report.points;
     j["symmetry_planes"] = report.symmetry_planes;
+    j["cpu_fallbacks"] = report.cpu_fallbacks;
     nlohmann::json wins = nlohmann::json::object();
     for (int k = 0; k < abstraction::kConstructionCount; ++k) {
       wins[std::string(abstraction::constructionName(static_cast<abstraction::Construction>(k)))] =

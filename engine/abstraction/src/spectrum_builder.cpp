@@ -198,6 +198,8 @@ class Builder {
   std::vector<std::uint8_t> covered_;
   std::unique_ptr<diffusion::DiffusionSolver> solver_;
   std::unique_ptr<CandidateScorer> scorer_;
+  std::unique_ptr<CandidateScorer> cpu_fallback_;  // GPU backend: for pools the device refuses
+  int fallbacks_ = 0;
   bool has_plane_ = false;
   implicit::MirrorPlane plane_;
 
@@ -547,11 +549,31 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
   sp.radius = radius_;
   sp.impact = at;
   COAB_TRY(scorer_->setPoints(sp));
+  bool points_on_fallback = false;
   std::vector<implicit::Primitive> prims(candidates.size());
   for (std::size_t i = 0; i < candidates.size(); ++i)
     prims[i] = candidates[i].primitive;
   std::vector<CandidateScore> scores(candidates.size());
-  COAB_TRY(scorer_->score(prims, scores));
+  if (Status scored = scorer_->score(prims, scores); !scored.ok()) {
+    // The GPU refuses a pool beyond its limits (kLimitExceeded: bindings, loop budget) or a
+    // feature (kUnsupported): the CPU specification scores it instead.
+    const ErrorCode code = scored.error().code;
+    if (o_.backend != Backend::kGpu ||
+        (code != ErrorCode::kLimitExceeded && code != ErrorCode::kUnsupported)) {
+      return scored.error();
+    }
+    if (!cpu_fallback_) {
+      ScoringOptions so = o_.scoring;
+      so.threads = o_.threads;
+      Result<std::unique_ptr<CandidateScorer>> cpu = createCpuScorer(so);
+      if (!cpu.ok()) return cpu.error();
+      cpu_fallback_ = std::move(*cpu);
+    }
+    if (!points_on_fallback) COAB_TRY(cpu_fallback_->setPoints(sp));
+    points_on_fallback = true;
+    COAB_TRY(cpu_fallback_->score(prims, scores));
+    ++fallbacks_;
+  }
   std::vector<std::uint32_t> order(candidates.size());
   std::iota(order.begin(), order.end(), 0u);
   std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
@@ -764,6 +786,7 @@ Result<implicit::Spectrum> Builder::run(SpectrumReport& report, const SpectrumPr
   report.stop_reason = stop;
   for (int k = 0; k < kConstructionCount; ++k)
     report.construction_wins[k] = wins_[k];
+  report.cpu_fallbacks = fallbacks_;
   report.seconds = secondsSince(t0);
   if (spectrum.levels.empty()) {
     return makeError(ErrorCode::kEmpty, "spectrum: no level could be built (" + stop + ")");

@@ -46,7 +46,9 @@
 //
 // Determinism: one Rng seeded by `seed` drives every draw; the CPU path gives the same spectrum
 // bits for the same mesh, seed and options whatever the thread count. The GPU path makes the same
-// choices wherever candidate scores differ by more than the scorers' agreed tolerance.
+// choices wherever candidate scores differ by more than the scorers' agreed tolerance; a pool the
+// device refuses (beyond its bindings or loop budget) is scored by the CPU specification instead
+// and counted in SpectrumReport::cpu_fallbacks.
 #pragma once
 
 #include <cstdint>
@@ -126,6 +128,9 @@ struct SpectrumReport {
   int points = 0;
   int symmetry_planes = 0;
   std::string backend;  // "cpu" or "gpu"
+  // GPU backend: pools the device refused (kLimitExceeded or kUnsupported from the scorer) and the
+  // CPU specification scored instead.
+  int cpu_fallbacks = 0;
   // Winners per construction over all levels, in Construction order.
   int construction_wins[kConstructionCount] = {};
 };
