@@ -122,16 +122,13 @@ struct FoldElement {
     }
     return cur;
   }
-  // First-order distance to the element's surface (the nearer of the pair).
-  double surfaceDistance(const glm::dvec3& x) const {
+  // First-order distance to the element's surface (the nearer of the pair), and whether x is
+  // inside either half, from one evaluation of each half.
+  void contact(const glm::dvec3& x, double& distance, bool& inside) const {
     FieldValue v[2];
     values(x, v[0], v[1]);
-    return mirrored ? std::min(v[0].distance(), v[1].distance()) : v[0].distance();
-  }
-  bool inside(const glm::dvec3& x) const {
-    FieldValue v[2];
-    values(x, v[0], v[1]);
-    return v[0].f < 0.0 || (mirrored && v[1].f < 0.0);
+    distance = mirrored ? std::min(v[0].distance(), v[1].distance()) : v[0].distance();
+    inside = v[0].f < 0.0 || (mirrored && v[1].f < 0.0);
   }
 };
 
@@ -707,8 +704,9 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     // shrinks its sphere: a parent is never larger than the one it replaces.
     const double parent_radius = o_.gamma * boxDiagonal(element.subvolume.primitive);
     for (std::size_t i = 0; i < m_.size(); ++i) {
-      const double d = fold->surfaceDistance(m_.positions[i]);
-      const bool in = fold->inside(m_.positions[i]);
+      double d;
+      bool in;
+      fold->contact(m_.positions[i], d, in);
       if (d <= radius_[i] || in) visited_[i] = 1;
       if (d <= radius_[i]) radius_[i] = std::min(radius_[i], parent_radius);
     }
