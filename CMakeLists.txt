@@ -38,6 +38,8 @@ find_package(CLI11 REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+# xxHash (Debian libxxhash-dev): XXH3 128-bit content keys of the spectrum cache.
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 
 add_subdirectory(compute_shaders)
 add_subdirectory(engine)

@@ -14,6 +14,7 @@ coab_add_shader_library(coab_shaders
     implicit_eval.comp
     mesh_reduce.comp
     mesh_reduce_combine.comp
+    raymarch.comp
     scoring.comp
     test_scale_offset.comp
 )

@@ -6,8 +6,11 @@ add_executable(coabstract
   cmd_convert.cpp
   cmd_export.cpp
   cmd_info_coab.cpp
+  cmd_collection.cpp
+  cmd_render.cpp
   cmd_spectrum.cpp
+  spectrum_flags.cpp
 )
-target_link_libraries(coabstract PRIVATE coab_abstraction coab_render coab_diffusion coab_implicit coab_gpu coab_mesh coab_core
+target_link_libraries(coabstract PRIVATE coab_coabstraction coab_abstraction coab_render coab_diffusion coab_implicit coab_gpu coab_mesh coab_core
                                          CLI11::CLI11
                                          nlohmann_json::nlohmann_json coab_warnings)

@@ -25,6 +25,7 @@
 #include "coab/mesh/mesh_io.h"
 #include "coab/render/contact_sheet.h"
 #include "commands.h"
+#include "spectrum_flags.h"
 
 namespace coab::host {
 
@@ -34,18 +35,7 @@ struct SpectrumCliOptions {
   std::string input;
   std::string output;
   std::string sheet;
-  std::uint64_t seed = 1;
-  int pool = 50000;
-  double gamma = 0.05;
-  int grid = 64;
-  std::string points = "surface";
-  double area_exponent = 3.0;
-  bool no_guards = false;
-  double matched_stop = -1.0;
-  bool no_beautify = false;
-  bool no_symmetry = false;
-  std::string backend = "cpu";
-  int threads = 0;
+  SpectrumFlags flags;
   bool quiet = false;
   bool json = false;
 };
@@ -70,94 +60,13 @@ nlohmann::json levelJson(const abstraction::LevelReport& l) {
 
 }  // namespace
 
-// Renders the original (when given) and every level of `spectrum` (tessellated at `resolution`,
-// in model units) into one contact sheet, captioned with the level and its Chamfer distance when
-// `report` has it.
-Status writeSpectrumSheet(const implicit::Spectrum& spectrum, const mesh::TriangleMesh* original,
-                          const std::string& title, const abstraction::SpectrumReport* report,
-                          int resolution, const std::string& path) {
-  std::vector<render::SheetPanel> panels;
-  if (original) {
-    render::SheetPanel panel;
-    panel.positions = original->positions;
-    panel.triangles = original->triangles;
-    panel.caption = "original";
-    panel.color = {0.62f, 0.66f, 0.72f};
-    panels.push_back(std::move(panel));
-  }
-  for (int level = 1; level <= spectrum.levelCount(); ++level) {
-    render::SheetPanel panel;
-    char caption[96];
-    std::snprintf(caption, sizeof caption, "level %d", level);
-    if (report && static_cast<std::size_t>(level) <= report->levels.size()) {
-      const abstraction::LevelReport& l = report->levels[static_cast<std::size_t>(level) - 1];
-      if (l.chamfer >= 0.0) {
-        std::snprintf(caption, sizeof caption, "level %d  cd %.3f", level, l.chamfer);
-      }
-    }
-    panel.caption = caption;
-    Result<implicit::AbstractionGeometry> g = implicit::geometryAtLevel(spectrum, level);
-    if (!g.ok()) return g.error();
-    implicit::TessellationOptions to;
-    to.resolution = resolution;
-    to.optimize = false;
-    to.normals = false;
-    Result<implicit::Tessellation> t = implicit::tessellate(*g, to);
-    if (t.ok()) {
-      implicit::applyTransform(spectrum.transform, *t);
-      panel.positions = std::move(t->positions);
-      panel.triangles = std::move(t->triangles);
-    }
-    panels.push_back(std::move(panel));
-  }
-  render::ContactSheetOptions so;
-  so.title = title;
-  Result<render::Image> image = render::renderContactSheet(panels, so);
-  if (!image.ok()) return image.error();
-  return render::writePng(path, *image);
-}
-
 namespace {
 
 int runSpectrum(const SpectrumCliOptions& o) {
   abstraction::SpectrumOptions options;
-  options.seed = o.seed;
-  options.pool.pool_size = o.pool;
-  options.gamma = o.gamma;
-  options.grid = o.grid;
-  options.scoring.area_exponent = o.area_exponent;
-  options.guards = !o.no_guards;
-  if (o.matched_stop >= 0.0) options.matched_fraction_stop = o.matched_stop;
-  options.beautify_faces = !o.no_beautify;
-  options.symmetry = !o.no_symmetry;
-  options.threads = o.threads;
-  if (o.points == "surface") {
-    options.points = abstraction::PointSource::kSurfaceSamples;
-  } else if (o.points == "vertices") {
-    options.points = abstraction::PointSource::kVertices;
-  } else {
-    std::fprintf(stderr, "coabstract: spectrum: --points \"%s\" (use surface or vertices)\n",
-                 o.points.c_str());
-    return kExitUsage;
-  }
-  if (o.backend != "cpu" && o.backend != "gpu") {
-    std::fprintf(stderr, "coabstract: spectrum: --backend \"%s\" (use cpu or gpu)\n",
-                 o.backend.c_str());
-    return kExitUsage;
-  }
-  options.backend = o.backend == "gpu" ? abstraction::Backend::kGpu : abstraction::Backend::kCpu;
-  if (Status s = abstraction::validateSpectrumOptions(options); !s.ok()) {
-    std::fprintf(stderr, "coabstract: %s\n", s.error().message.c_str());
-    return kExitUsage;
-  }
   const gpu::Context* context = nullptr;
-  if (options.backend == abstraction::Backend::kGpu) {
-    Result<gpu::Context*> c = gpu::defaultContext();
-    if (!c.ok()) {
-      std::fprintf(stderr, "coabstract: spectrum: --backend gpu: %s\n", c.error().message.c_str());
-      return kExitUsage;
-    }
-    context = *c;
+  if (int rc = spectrumOptionsFromFlags(o.flags, "spectrum", &options, &context); rc != 0) {
+    return rc;
   }
 
   Result<mesh::LoadedMesh> loaded = mesh::loadMesh(o.input);
@@ -186,7 +95,7 @@ int runSpectrum(const SpectrumCliOptions& o) {
                    left * done / static_cast<double>(r.levels.size()));
     };
     std::fprintf(stderr, "coabstract: spectrum of %s (%zu triangles, %s backend)\n",
-                 o.input.c_str(), loaded->mesh.triangleCount(), o.backend.c_str());
+                 o.input.c_str(), loaded->mesh.triangleCount(), o.flags.backend.c_str());
   }
   abstraction::SpectrumReport report;
   Result<implicit::Spectrum> spectrum =
@@ -251,21 +160,7 @@ void addSpectrumCommand(CLI::App& app, Action& run) {
   cmd->add_option("mesh", o->input, "Mesh file (OBJ, glTF/GLB, PLY, OFF, STL)")->required();
   cmd->add_option("-o,--output", o->output, "Spectrum file to write (.coab, or .json)")->required();
   cmd->add_option("--sheet", o->sheet, "Also write a PNG contact sheet of every level");
-  cmd->add_option("--seed", o->seed, "Random seed (default 1)");
-  cmd->add_option("--pool", o->pool, "Candidates per iteration (default 50000; paper 25K-100K)");
-  cmd->add_option("--gamma", o->gamma, "Influence sphere scale (default 0.05)");
-  cmd->add_option("--grid", o->grid, "Diffusion cells on the longest axis (default 64, 8..256)");
-  cmd->add_option("--points", o->points,
-                  "Point set: surface (area-uniform samples, default) or vertices (paper)");
-  cmd->add_option("--area-exponent", o->area_exponent,
-                  "Exponent k of the area term (default 3; paper 1)");
-  cmd->add_option("--matched-stop", o->matched_stop,
-                  "Stop when this fraction of the points is matched (default 0.98)");
-  cmd->add_flag("--no-guards", o->no_guards, "Disable the outer-shell and monotonicity guards");
-  cmd->add_flag("--no-beautify", o->no_beautify, "Keep the basic primitives (no eq. 4 fits)");
-  cmd->add_flag("--no-symmetry", o->no_symmetry, "Do not mirror subvolumes in symmetry planes");
-  cmd->add_option("--backend", o->backend, "cpu (default) or gpu (Vulkan compute)");
-  cmd->add_option("--threads", o->threads, "CPU threads (default: all)");
+  addSpectrumFlags(cmd, o->flags);
   cmd->add_flag("--quiet", o->quiet, "No progress on stderr");
   cmd->add_flag("--json", o->json, "Print a JSON report (last line)");
   cmd->callback([o, &run] { run = [o] { return runSpectrum(*o); }; });

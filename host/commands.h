@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -16,14 +17,27 @@ inline constexpr int kExitUsage = 2;
 
 using Action = std::function<int()>;
 
+// Level words of export and render: "first" -> kLevelFirst, "last" -> kLevelLast, "chosen" ->
+// kLevelChosen, a number K >= 1 -> K; nullopt for anything else.
+inline constexpr int kLevelFirst = 0;
+inline constexpr int kLevelLast = -1;
+inline constexpr int kLevelChosen = -2;
+std::optional<int> parseLevelWord(const std::string& word);
+
 void addInfoCommand(CLI::App& app, Action& run);
 void addDevicesCommand(CLI::App& app, Action& run);
 void addConvertCommand(CLI::App& app, Action& run);
 void addExportCommand(CLI::App& app, Action& run);
-// `bench <kernel>` (cmd_bench.cpp): performance measurements; `bench diffusion` so far.
+// `bench <kernel>` (cmd_bench.cpp): performance measurements (diffusion, scoring, coabstraction,
+// render).
 void addBenchCommand(CLI::App& app, Action& run);
 // `spectrum MESH -o OUT.coab` (cmd_spectrum.cpp): the abstraction spectrum of one mesh.
 void addSpectrumCommand(CLI::App& app, Action& run);
+// `collection INPUTS... -o OUT.coabscene` (cmd_collection.cpp): the co-abstraction of a collection.
+void addCollectionCommand(CLI::App& app, Action& run);
+// `render SCENE -o OUT.png` (cmd_render.cpp): a scene or spectrum ray marched (GPU or CPU) or
+// ray cast by the Embree reference, shaded or in pen and ink, to a PNG image.
+void addRenderCommand(CLI::App& app, Action& run);
 
 // `info` for spectrum and scene files (.coab, .coabscene, .json): prints the report of one file
 // (one JSON line with `json`); returns the exit code (0, or 1 when the file is bad).

@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   coab::host::addConvertCommand(app, run);
   coab::host::addExportCommand(app, run);
   coab::host::addSpectrumCommand(app, run);
+  coab::host::addCollectionCommand(app, run);
+  coab::host::addRenderCommand(app, run);
   coab::host::addBenchCommand(app, run);
   try {
     app.parse(argc, argv);

@@ -40,3 +40,23 @@ for mesh in "$ROOT"/scenes/default/*.{obj,glb,gltf,ply,off,stl}; do
     | tail -n 1 > "$OUT/spectra/$name.json"
 done
 echo "== Wrote $OUT/spectra/*.coab, *.json (per-level report) and *.png (contact sheets)"
+
+# The co-abstraction of the default collection (paper section 4): one level per chair chosen by
+# the entropy objective, written as an implicit scene; the scene as one glTF file; a contact sheet
+# of the originals, the full abstraction (level 1 of each) and the co-abstraction; the metrics
+# (identity matching, consistency, fidelity, bytes) as the last line of --json. Spectra are cached
+# in $OUT/cache, so a second run only re-optimizes.
+echo "== Co-abstraction of the default collection"
+"$BIN" collection "$ROOT/scenes/default" -o "$OUT/default.coabscene" --cache "$OUT/cache" \
+  --sheet "$OUT/coabstraction.png" --json | tail -n 1 > "$OUT/coabstraction.json"
+"$BIN" info "$OUT/default.coabscene"
+"$BIN" export "$OUT/default.coabscene" --level chosen --format glb -o "$OUT/default.glb"
+echo "== Wrote $OUT/default.coabscene, $OUT/default.glb, $OUT/coabstraction.png and"
+echo "   $OUT/coabstraction.json (chosen levels and metrics)"
+
+# Rendering of the co-abstracted default collection by ray marching the implicit scene (no
+# tessellation; on the GPU when there is one, lavapipe included), shaded and in pen and ink.
+echo "== Rendering the co-abstraction"
+"$BIN" render "$OUT/default.coabscene" -o "$OUT/render_shaded.png" --style shaded --json | tail -n 1
+"$BIN" render "$OUT/default.coabscene" -o "$OUT/render_pen.png" --style pen --json | tail -n 1
+echo "== Wrote $OUT/render_shaded.png and $OUT/render_pen.png"

@@ -24,7 +24,7 @@ PACKAGES=(
   g++ cmake ninja-build pkg-config git clang-format
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools glslang-tools
   libglm-dev libtinygltf-dev libtinyobjloader-dev libembree-dev libmeshoptimizer-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libstb-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libstb-dev libxxhash-dev
 )
 
 missing=()

@@ -58,7 +58,7 @@ coab_add_test(coab_data_tests LABEL slow
   LIBS coab_mesh)
 
 coab_add_test(coab_cli_tests LABEL cpu
-  SOURCES host/test_cli.cpp host/test_spectrum_cli.cpp
+  SOURCES host/test_cli.cpp host/test_spectrum_cli.cpp host/test_collection_cli.cpp host/test_render_cli.cpp
   LIBS coab_core nlohmann_json::nlohmann_json)
 add_dependencies(coab_cli_tests coabstract)
 
@@ -124,7 +124,28 @@ coab_add_test(coab_scoring_gpu_tests LABEL gpu
   SOURCES abstraction/test_scoring_gpu.cpp abstraction/test_spectrum_gpu.cpp
   LIBS coab_abstraction coab_implicit coab_gpu coab_mesh)
 
+# Co-abstraction (issue 6): AD histograms, the entropy objective, the level search, the spectrum
+# cache and the collection pipeline with its metrics.
+coab_add_test(coab_coabstraction_tests LABEL cpu
+  SOURCES
+    coabstraction/test_ad_histogram.cpp
+    coabstraction/test_collection.cpp
+    coabstraction/test_entropy.cpp
+    coabstraction/test_optimizer.cpp
+    coabstraction/test_spectrum_cache.cpp
+  LIBS coab_coabstraction coab_abstraction coab_implicit coab_mesh)
+target_compile_definitions(coab_coabstraction_tests PRIVATE
+  COAB_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
+
 # CPU contact sheets (engine/render).
 coab_add_test(coab_render_tests LABEL cpu
-  SOURCES render/test_contact_sheet.cpp
-  LIBS coab_render PkgConfig::STB)
+  SOURCES
+    render/test_contact_sheet.cpp
+    render/test_raymarch.cpp
+    render/test_reference.cpp
+  LIBS coab_render coab_implicit coab_mesh PkgConfig::STB)
+# The GPU ray marcher against its CPU twin (lavapipe, validation on).
+coab_add_test(coab_render_gpu_tests LABEL gpu
+  ENVIRONMENT COAB_VULKAN_VALIDATION=1
+  SOURCES render/test_raymarch_gpu.cpp
+  LIBS coab_render coab_implicit coab_gpu coab_mesh)

@@ -1,9 +1,16 @@
-# Rendering (DESIGN.md section 8). So far: CPU contact sheets of meshes, written as PNG.
+# Rendering (DESIGN.md section 8): CPU contact sheets of meshes (PNG); scenes prepared for ray
+# marching (instances, BVH), the GPU ray marcher (compute_shaders/raymarch.comp) and its CPU twin,
+# the Embree reference on a tessellation, shading and the pen-and-ink style.
 # stb (Debian libstb-dev, pkg-config "stb"): stb_image_write is compiled into libstb; stb_easy_font
-# is header-only (static functions).
+# is header-only (static functions). The GPU ray marcher runs through coab/gpu/runtime.h.
 add_library(coab_render
+  src/camera.cpp
   src/contact_sheet.cpp
+  src/gpu_raymarch.cpp
+  src/reference_renderer.cpp
+  src/render_scene.cpp
+  src/shading.cpp
 )
 target_include_directories(coab_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(coab_render PUBLIC coab_core glm::glm
-  PRIVATE coab_warnings PkgConfig::STB Threads::Threads)
+target_link_libraries(coab_render PUBLIC coab_implicit coab_gpu coab_mesh coab_core glm::glm
+  PRIVATE coab_warnings coab_shaders coab_shader_interface embree PkgConfig::STB Threads::Threads)

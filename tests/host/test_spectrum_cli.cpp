@@ -19,16 +19,10 @@ namespace fs = std::filesystem;
 const std::string kPyramid = std::string(COAB_TEST_DATA_DIR) + "/good/cli/square_pyramid.obj";
 const std::string kFast = " --pool 2000 --grid 24 --quiet";
 
-std::string readAll(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using coab::testing::readAll;
 
 fs::path tempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("coab_spectrum_cli_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return coab::testing::freshTempDir("coab_spectrum_cli_", name);
 }
 
 TEST(SpectrumCli, JsonContractAndOutputs) {

@@ -7,7 +7,8 @@
 //     layout(std430, binding = B) readonly buffer ImplicitElements {
 //       ImplicitElement implicit_elements[];
 //     };
-// then include this file. implicitEvaluate(n, x, grad) returns F over the first n elements.
+// then include this file. implicitEvaluate(n, x, grad) returns F over the first n elements,
+// implicitEvaluateRange(base, n, x, grad) over elements base..base+n-1.
 #ifndef COAB_SHADERS_IMPLICIT_EVAL_GLSL
 #define COAB_SHADERS_IMPLICIT_EVAL_GLSL
 
@@ -132,14 +133,15 @@ float implicitSmoothMin(float a, float b, float k, out float wa) {
   return b - gap * gap / (4.0 * k);
 }
 
-// F of the first `count` elements at x (+infinity when count is 0), and its gradient.
-float implicitEvaluate(uint count, vec3 x, out vec3 grad) {
+// F of elements [base, base + count) at x (+infinity when count is 0), and its gradient: one
+// geometry of several packed in one buffer (the ray marcher's instances).
+float implicitEvaluateRange(uint base, uint count, vec3 x, out vec3 grad) {
   grad = vec3(0.0);
   if (count == 0u) return uintBitsToFloat(0x7F800000u);
-  count = min(count, kImplicitMaxElements);
   float F = 0.0;
   bool first = true;
-  for (uint e = 0u; e < count; ++e) {
+  for (uint i = 0u; i < count; ++i) {
+    uint e = base + i;
     uint halves = implicit_elements[e].mirrored != 0u ? 2u : 1u;
     for (uint half_index = 0u; half_index < halves; ++half_index) {
       vec3 g;
@@ -171,6 +173,11 @@ float implicitEvaluate(uint count, vec3 x, out vec3 grad) {
     }
   }
   return F;
+}
+
+// F of the first `count` elements at x (+infinity when count is 0), and its gradient.
+float implicitEvaluate(uint count, vec3 x, out vec3 grad) {
+  return implicitEvaluateRange(0u, min(count, kImplicitMaxElements), x, grad);
 }
 
 #endif  // COAB_SHADERS_IMPLICIT_EVAL_GLSL

@@ -24,6 +24,7 @@
 #include <glm/geometric.hpp>
 
 #include "coab/core/random.h"
+#include "coab/implicit/tessellate.h"
 
 namespace coab::abstraction {
 
@@ -192,6 +193,18 @@ Result<PointSet> sampleTriangles(const std::vector<glm::vec3>& positions,
     }
   }
   return sampleArea(positions, triangles, 1.0, glm::dvec3(0.0), count, seed, "triangle samples");
+}
+
+Result<PointSet> sampleGeometrySurface(const implicit::AbstractionGeometry& geometry,
+                                       int resolution, int count, std::uint64_t seed, int threads) {
+  implicit::TessellationOptions to;
+  to.resolution = resolution;
+  to.threads = threads;
+  to.optimize = false;
+  to.normals = false;
+  Result<implicit::Tessellation> t = implicit::tessellate(geometry, to);
+  if (!t.ok()) return t.error();
+  return sampleTriangles(t->positions, t->triangles, count, seed);
 }
 
 }  // namespace coab::abstraction

@@ -492,16 +492,9 @@ Status Builder::measureLevel(implicit::Spectrum& spectrum, LevelReport& level) {
   Result<implicit::AbstractionGeometry> g =
       implicit::geometryAtLevel(spectrum, spectrum.levelCount());
   if (!g.ok()) return g.error();
-  implicit::TessellationOptions to;
-  to.resolution = o_.fidelity_resolution;
-  to.threads = o_.threads;
-  to.optimize = false;
-  to.normals = false;
-  Result<implicit::Tessellation> t = implicit::tessellate(*g, to);
-  if (!t.ok()) return Status::Ok();  // no surface at this resolution: fidelity stays -1
-  Result<PointSet> s =
-      sampleTriangles(t->positions, t->triangles, o_.fidelity_samples, o_.seed + 2);
-  if (!s.ok()) return Status::Ok();
+  Result<PointSet> s = sampleGeometrySurface(*g, o_.fidelity_resolution, o_.fidelity_samples,
+                                             o_.seed + 2, o_.threads);
+  if (!s.ok()) return Status::Ok();  // no surface at this resolution: fidelity stays -1
   Result<Fidelity> f = measureFidelity(s->positions, reference_.positions);
   if (!f.ok()) return f.error();
   level.chamfer = f->chamfer;

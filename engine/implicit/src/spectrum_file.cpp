@@ -24,7 +24,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "coab/core/byte_io.h"
 #include "coab/core/file_io.h"
+#include "coab/core/strict_json.h"
 
 namespace coab::implicit {
 
@@ -55,48 +57,20 @@ Error parseError(const std::string& message) {
 }
 
 Error atByte(std::size_t offset, ErrorCode code, const std::string& message) {
-  return makeError(code, "byte " + std::to_string(offset) + ": " + message);
+  return errorAtByte(offset, code, message);
 }
 
 // ---------------------------------------------------------------------------------------------
 // Binary writing
 
-class Writer {
+// The byte writer with the formats' 3-vectors (three float32).
+class Writer : public ByteWriter {
  public:
-  void u8(std::uint8_t v) { out_.push_back(static_cast<char>(v)); }
-  void u16(std::uint16_t v) {
-    for (int i = 0; i < 2; ++i)
-      u8(static_cast<std::uint8_t>(v >> (8 * i)));
-  }
-  void u32(std::uint32_t v) {
-    for (int i = 0; i < 4; ++i)
-      u8(static_cast<std::uint8_t>(v >> (8 * i)));
-  }
-  void u64(std::uint64_t v) {
-    for (int i = 0; i < 8; ++i)
-      u8(static_cast<std::uint8_t>(v >> (8 * i)));
-  }
-  // v holds a validated, float-representable value.
-  void f32(double v) { u32(std::bit_cast<std::uint32_t>(static_cast<float>(v))); }
   void vec3(const glm::dvec3& v) {
     f32(v.x);
     f32(v.y);
     f32(v.z);
   }
-  void bytes(std::string_view b) { out_.append(b); }
-  void padTo4() {
-    while (out_.size() % 4 != 0)
-      u8(0);
-  }
-  void patchU64(std::size_t at, std::uint64_t v) {
-    for (int i = 0; i < 8; ++i)
-      out_[at + i] = static_cast<char>(static_cast<std::uint8_t>(v >> (8 * i)));
-  }
-  std::size_t size() const { return out_.size(); }
-  std::string take() { return std::move(out_); }
-
- private:
-  std::string out_;
 };
 
 void writeElement(Writer& w, const Element& e) {
@@ -156,62 +130,10 @@ void writeSpectrumBinary(Writer& w, const Spectrum& s) {
 // ---------------------------------------------------------------------------------------------
 // Binary reading
 
-class Cursor {
+// The checked byte cursor with the formats' 3-vectors (three finite float32).
+class Cursor : public ByteCursor {
  public:
-  explicit Cursor(std::string_view bytes, std::size_t base = 0) : bytes_(bytes), base_(base) {}
-
-  std::size_t pos() const { return pos_; }
-  std::size_t offset() const { return base_ + pos_; }  // in the outermost file, for messages
-  std::size_t left() const { return bytes_.size() - pos_; }
-  std::string_view rest() const { return bytes_.substr(pos_); }
-
-  Status need(std::size_t n, const char* what) const {
-    if (left() < n) {
-      return atByte(offset(), ErrorCode::kParseError,
-                    std::string("file ends inside ") + what + " (" + std::to_string(n) +
-                        " bytes needed, " + std::to_string(left()) + " left)");
-    }
-    return Status::Ok();
-  }
-  Result<std::uint8_t> u8(const char* what) {
-    COAB_TRY(need(1, what));
-    return static_cast<std::uint8_t>(bytes_[pos_++]);
-  }
-  Result<std::uint16_t> u16(const char* what) {
-    COAB_TRY(need(2, what));
-    std::uint16_t v = 0;
-    for (int i = 0; i < 2; ++i)
-      v |= static_cast<std::uint16_t>(byteAt(pos_ + i) << (8 * i));
-    pos_ += 2;
-    return v;
-  }
-  Result<std::uint32_t> u32(const char* what) {
-    COAB_TRY(need(4, what));
-    std::uint32_t v = 0;
-    for (int i = 0; i < 4; ++i)
-      v |= static_cast<std::uint32_t>(byteAt(pos_ + i)) << (8 * i);
-    pos_ += 4;
-    return v;
-  }
-  Result<std::uint64_t> u64(const char* what) {
-    COAB_TRY(need(8, what));
-    std::uint64_t v = 0;
-    for (int i = 0; i < 8; ++i)
-      v |= static_cast<std::uint64_t>(byteAt(pos_ + i)) << (8 * i);
-    pos_ += 8;
-    return v;
-  }
-  // A float32 that must be finite.
-  Result<double> f32(const char* what) {
-    const std::size_t at = offset();
-    auto bits = u32(what);
-    if (!bits.ok()) return bits.error();
-    const float f = std::bit_cast<float>(*bits);
-    if (!std::isfinite(f)) {
-      return atByte(at, ErrorCode::kParseError, std::string(what) + " is not a finite number");
-    }
-    return static_cast<double>(f);
-  }
+  using ByteCursor::ByteCursor;
   Result<glm::dvec3> vec3(const char* what) {
     glm::dvec3 v(0.0);
     for (int k = 0; k < 3; ++k) {
@@ -221,18 +143,6 @@ class Cursor {
     }
     return v;
   }
-  Result<std::string_view> take(std::size_t n, const char* what) {
-    COAB_TRY(need(n, what));
-    const std::string_view out = bytes_.substr(pos_, n);
-    pos_ += n;
-    return out;
-  }
-
- private:
-  std::uint8_t byteAt(std::size_t i) const { return static_cast<std::uint8_t>(bytes_[i]); }
-  std::string_view bytes_;
-  std::size_t base_ = 0;
-  std::size_t pos_ = 0;
 };
 
 #define COAB_READ(var, expr)                             \
@@ -608,61 +518,8 @@ void emitSpectrum(JsonEmitter& j, int ind, const Spectrum& s, bool last) {
 // ---------------------------------------------------------------------------------------------
 // JSON reading
 
-// Thrown by the parse callback (caught in parseJson, never escapes this file).
-struct JsonShapeError {
-  ErrorCode code;
-  std::string message;
-};
-
 Result<json> parseJson(std::string_view text) {
-  if (text.size() > kMaxImplicitFileBytes) {
-    return makeError(ErrorCode::kLimitExceeded,
-                     "JSON text of " + std::to_string(text.size()) + " bytes is over the limit");
-  }
-  std::vector<std::set<std::string>> keys;  // member names seen, per open object
-  auto callback = [&keys](int depth, json::parse_event_t event, json& parsed) {
-    if (depth > kMaxImplicitJsonDepth) {
-      throw JsonShapeError{
-          ErrorCode::kLimitExceeded,
-          "JSON nests deeper than " + std::to_string(kMaxImplicitJsonDepth) + " levels"};
-    }
-    switch (event) {
-      case json::parse_event_t::object_start:
-        keys.emplace_back();
-        break;
-      case json::parse_event_t::object_end:
-        if (!keys.empty()) keys.pop_back();
-        break;
-      case json::parse_event_t::key: {
-        const std::string& k = parsed.get_ref<const std::string&>();
-        if (!keys.empty() && !keys.back().insert(k).second) {
-          throw JsonShapeError{ErrorCode::kParseError, "duplicate member \"" + k + "\""};
-        }
-        break;
-      }
-      default:
-        break;
-    }
-    return true;
-  };
-  try {
-    return json::parse(text.begin(), text.end(), callback, /*allow_exceptions=*/true,
-                       /*ignore_comments=*/false);
-  } catch (const JsonShapeError& e) {
-    return makeError(e.code, e.message);
-  } catch (const json::parse_error& e) {
-    // what() is "[json.exception.parse_error.N] parse error at line L, column C: <reason>".
-    const std::string what = e.what();
-    const std::size_t at_pos = what.find("parse error at ");
-    return parseError("JSON: " +
-                      (at_pos == std::string::npos
-                           ? what
-                           : what.substr(at_pos + std::string("parse error at ").size())));
-  } catch (const std::bad_alloc&) {
-    return makeError(ErrorCode::kLimitExceeded, "JSON: out of memory");
-  } catch (const std::exception& e) {
-    return parseError(std::string("JSON: ") + e.what());
-  }
+  return parseStrictJson(text, kMaxImplicitFileBytes, kMaxImplicitJsonDepth);
 }
 
 Error at(const std::string& path, const std::string& message) {
@@ -674,31 +531,17 @@ std::string typeName(const json& v) {
 }
 
 Status expectObject(const json& v, const std::string& path) {
-  if (!v.is_object()) return at(path, "expected an object, found " + typeName(v));
-  return Status::Ok();
+  return expectJsonObject(v, path);
 }
 
-// Rejects members outside `allowed`.
 Status checkMembers(const json& obj, const std::string& path,
                     std::initializer_list<std::string_view> allowed) {
-  for (auto it = obj.begin(); it != obj.end(); ++it) {
-    bool ok = false;
-    for (std::string_view a : allowed)
-      ok = ok || it.key() == a;
-    if (!ok) return at(path, "unknown member \"" + it.key() + "\"");
-  }
-  return Status::Ok();
+  return checkJsonMembers(obj, path, allowed);
 }
 
-// The member, or null when absent and optional.
 Result<const json*> member(const json& obj, const char* name, const std::string& path,
                            bool required) {
-  const auto it = obj.find(name);
-  if (it == obj.end()) {
-    if (required) return at(path, std::string("missing member \"") + name + "\"");
-    return static_cast<const json*>(nullptr);
-  }
-  return &*it;
+  return jsonMember(obj, name, path, required);
 }
 
 // The float32 that the decimal number `d` names: the float nearest to d, except when d lies so

@@ -10,10 +10,13 @@
 #include <limits>
 #include <new>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <glm/common.hpp>
 
 #include "coab/core/file_io.h"
+#include "coab/core/utf8.h"
 
 namespace coab::mesh {
 
@@ -79,26 +82,75 @@ Status checkMesh(const MeshView& m) {
   return Status::Ok();
 }
 
-std::string encodeObj(const MeshView& m) {
-  std::string out;
-  out.reserve(m.positions.size() * 64 + m.triangles.size() * 32);
-  out += "# coabstract mesh: " + std::to_string(m.positions.size()) + " vertices, " +
-         std::to_string(m.triangles.size()) + " triangles\n";
-  for (const glm::vec3& p : m.positions) {
-    out += "v " + floatText(p.x) + " " + floatText(p.y) + " " + floatText(p.z) + "\n";
+Status checkName(const std::string& name) {
+  if (name.empty()) return makeError(ErrorCode::kInvalidArgument, "the name is empty");
+  if (name.size() > kMaxMeshNameBytes) {
+    return makeError(ErrorCode::kInvalidArgument, "the name is " + std::to_string(name.size()) +
+                                                      " bytes (at most " +
+                                                      std::to_string(kMaxMeshNameBytes) + ")");
   }
-  for (const glm::vec3& n : m.normals) {
-    out += "vn " + floatText(n.x) + " " + floatText(n.y) + " " + floatText(n.z) + "\n";
-  }
-  const bool normals = !m.normals.empty();
-  for (const glm::uvec3& t : m.triangles) {
-    out += "f";
-    for (int k = 0; k < 3; ++k) {
-      const std::string i = std::to_string(static_cast<std::uint64_t>(t[k]) + 1);
-      out += " " + i;
-      if (normals) out += "//" + i;
+  for (const char c : name) {
+    const auto b = static_cast<std::uint8_t>(c);
+    if (b < 0x20 || b == 0x7F) {
+      return makeError(ErrorCode::kInvalidArgument, "the name holds a control character");
     }
-    out += "\n";
+  }
+  if (!isValidUtf8(name)) return makeError(ErrorCode::kInvalidArgument, "the name is not UTF-8");
+  return Status::Ok();
+}
+
+// A checked name as a JSON string: only '"' and '\\' need escaping (no control characters).
+std::string jsonString(const std::string& text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  out += '"';
+  return out;
+}
+
+// The meshes as one OBJ text. A scene (several named meshes) gets its own header line and an
+// "o <name>" line before each mesh; the single-mesh form has neither name nor "o" line. OBJ
+// indices are global: a mesh's "v" indices follow all earlier meshes' positions and its "vn"
+// indices all earlier meshes' normals (a mesh without normals adds none).
+std::string encodeObj(std::span<const NamedMeshView> meshes, bool scene) {
+  std::size_t vertices = 0, triangles = 0;
+  for (const NamedMeshView& e : meshes) {
+    vertices += e.mesh.positions.size();
+    triangles += e.mesh.triangles.size();
+  }
+  std::string out;
+  out.reserve(vertices * 64 + triangles * 32 + meshes.size() * 64);
+  if (scene) {
+    out += "# coabstract mesh scene: " + std::to_string(meshes.size()) + " meshes, " +
+           std::to_string(vertices) + " vertices, " + std::to_string(triangles) + " triangles\n";
+  } else {
+    out += "# coabstract mesh: " + std::to_string(vertices) + " vertices, " +
+           std::to_string(triangles) + " triangles\n";
+  }
+  std::uint64_t position_base = 1;  // OBJ indices count from 1
+  std::uint64_t normal_base = 1;
+  for (const NamedMeshView& e : meshes) {
+    const MeshView& m = e.mesh;
+    if (!e.name.empty()) out += "o " + e.name + "\n";
+    for (const glm::vec3& p : m.positions) {
+      out += "v " + floatText(p.x) + " " + floatText(p.y) + " " + floatText(p.z) + "\n";
+    }
+    for (const glm::vec3& n : m.normals) {
+      out += "vn " + floatText(n.x) + " " + floatText(n.y) + " " + floatText(n.z) + "\n";
+    }
+    const bool normals = !m.normals.empty();
+    for (const glm::uvec3& t : m.triangles) {
+      out += "f";
+      for (int k = 0; k < 3; ++k) {
+        out += " " + std::to_string(position_base + t[k]);
+        if (normals) out += "//" + std::to_string(normal_base + t[k]);
+      }
+      out += "\n";
+    }
+    position_base += m.positions.size();
+    normal_base += m.normals.size();
   }
   return out;
 }
@@ -135,66 +187,123 @@ struct GltfParts {
   std::string bin;
 };
 
-// The buffer (indices, positions, normals) and the JSON; `embed_uri` puts the buffer in a data URI.
-Result<GltfParts> encodeGltfParts(const MeshView& m, bool embed_uri) {
-  const std::uint64_t index_bytes = m.triangles.size() * 12;
-  const std::uint64_t position_bytes = m.positions.size() * 12;
-  const std::uint64_t normal_bytes = m.normals.size() * 12;
-  const std::uint64_t total = index_bytes + position_bytes + normal_bytes;
-  if (total > std::numeric_limits<std::uint32_t>::max() - 1024) {
-    return makeError(ErrorCode::kLimitExceeded,
-                     "glTF: the buffer would be " + std::to_string(total) + " bytes (over 4 GiB)");
+// Where one mesh's data lies in the shared buffer, and its first accessor (and buffer view):
+// indices at `first`, positions at first + 1, normals (when given) at first + 2.
+struct MeshLayout {
+  std::uint64_t index_offset = 0;
+  std::uint64_t index_bytes = 0;
+  std::uint64_t position_bytes = 0;
+  std::uint64_t normal_bytes = 0;
+  std::size_t first = 0;
+};
+
+// The buffer and the JSON for one or more meshes: one buffer holding, mesh after mesh, its
+// indices, positions and normals; per mesh one buffer view and one accessor for each of those,
+// one mesh with one triangle primitive and one node (with the mesh's name when it has one); one
+// scene listing every node. `embed_uri` puts the buffer in a data URI.
+Result<GltfParts> encodeGltfParts(std::span<const NamedMeshView> meshes, bool embed_uri) {
+  std::vector<MeshLayout> layout(meshes.size());
+  std::uint64_t total = 0;
+  std::size_t accessors = 0;
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    const MeshView& m = meshes[k].mesh;
+    MeshLayout& l = layout[k];
+    l.index_offset = total;
+    l.index_bytes = m.triangles.size() * std::uint64_t{12};
+    l.position_bytes = m.positions.size() * std::uint64_t{12};
+    l.normal_bytes = m.normals.size() * std::uint64_t{12};
+    l.first = accessors;
+    accessors += m.normals.empty() ? 2 : 3;
+    total += l.index_bytes + l.position_bytes + l.normal_bytes;
+    if (total > std::numeric_limits<std::uint32_t>::max() - 1024) {
+      return makeError(
+          ErrorCode::kLimitExceeded,
+          "glTF: the buffer would be over " + std::to_string(total) + " bytes (over 4 GiB)");
+    }
   }
+
   GltfParts parts;
   parts.bin.reserve(total);
-  for (const glm::uvec3& t : m.triangles) {
-    for (int k = 0; k < 3; ++k)
-      appendU32(parts.bin, t[k]);
+  std::vector<std::pair<glm::vec3, glm::vec3>> bounds(meshes.size());
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    const MeshView& m = meshes[k].mesh;
+    for (const glm::uvec3& t : m.triangles) {
+      for (int c = 0; c < 3; ++c)
+        appendU32(parts.bin, t[c]);
+    }
+    glm::vec3 lo(std::numeric_limits<float>::infinity());
+    glm::vec3 hi(-std::numeric_limits<float>::infinity());
+    for (const glm::vec3& p : m.positions) {
+      appendVec3(parts.bin, p);
+      lo = glm::min(lo, p);
+      hi = glm::max(hi, p);
+    }
+    for (const glm::vec3& n : m.normals)
+      appendVec3(parts.bin, n);
+    if (m.positions.empty()) lo = hi = glm::vec3(0.0f);
+    bounds[k] = {lo, hi};
   }
-  glm::vec3 lo(std::numeric_limits<float>::infinity());
-  glm::vec3 hi(-std::numeric_limits<float>::infinity());
-  for (const glm::vec3& p : m.positions) {
-    appendVec3(parts.bin, p);
-    lo = glm::min(lo, p);
-    hi = glm::max(hi, p);
-  }
-  for (const glm::vec3& n : m.normals)
-    appendVec3(parts.bin, n);
-  if (m.positions.empty()) lo = hi = glm::vec3(0.0f);
 
   auto vec = [](const glm::vec3& v) {
     return "[" + floatText(v.x) + "," + floatText(v.y) + "," + floatText(v.z) + "]";
   };
-  const bool normals = !m.normals.empty();
+  auto index = [](std::size_t i) { return std::to_string(i); };
+  auto named = [](const NamedMeshView& e) {
+    return e.name.empty() ? std::string() : ",\"name\":" + jsonString(e.name);
+  };
   std::string& j = parts.json;
   j += "{\"asset\":{\"version\":\"2.0\",\"generator\":\"coabstract\"},";
-  j += "\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],";
-  j += "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":1";
-  if (normals) j += ",\"NORMAL\":2";
-  j += "},\"indices\":0,\"mode\":4}]}],";
+  j += "\"scene\":0,\"scenes\":[{\"nodes\":[";
+  for (std::size_t k = 0; k < meshes.size(); ++k)
+    j += (k ? "," : "") + index(k);
+  j += "]}],\"nodes\":[";
+  for (std::size_t k = 0; k < meshes.size(); ++k)
+    j += (k ? ",{\"mesh\":" : "{\"mesh\":") + index(k) + named(meshes[k]) + "}";
+  j += "],\"meshes\":[";
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    const std::size_t a = layout[k].first;
+    if (k) j += ",";
+    j += "{\"primitives\":[{\"attributes\":{\"POSITION\":" + index(a + 1);
+    if (!meshes[k].mesh.normals.empty()) j += ",\"NORMAL\":" + index(a + 2);
+    j += "},\"indices\":" + index(a) + ",\"mode\":4}]" + named(meshes[k]) + "}";
+  }
+  j += "],";
   j += "\"buffers\":[{\"byteLength\":" + std::to_string(total);
   if (embed_uri) j += ",\"uri\":\"data:application/octet-stream;base64," + base64(parts.bin) + "\"";
   j += "}],";
+  auto view = [](std::uint64_t offset, std::uint64_t bytes, std::uint32_t target) {
+    return "{\"buffer\":0,\"byteOffset\":" + std::to_string(offset) +
+           ",\"byteLength\":" + std::to_string(bytes) + ",\"target\":" + std::to_string(target) +
+           "}";
+  };
   j += "\"bufferViews\":[";
-  j += "{\"buffer\":0,\"byteOffset\":0,\"byteLength\":" + std::to_string(index_bytes) +
-       ",\"target\":" + std::to_string(kTargetElementArray) + "},";
-  j += "{\"buffer\":0,\"byteOffset\":" + std::to_string(index_bytes) +
-       ",\"byteLength\":" + std::to_string(position_bytes) +
-       ",\"target\":" + std::to_string(kTargetArray) + "}";
-  if (normals) {
-    j += ",{\"buffer\":0,\"byteOffset\":" + std::to_string(index_bytes + position_bytes) +
-         ",\"byteLength\":" + std::to_string(normal_bytes) +
-         ",\"target\":" + std::to_string(kTargetArray) + "}";
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    const MeshLayout& l = layout[k];
+    if (k) j += ",";
+    j += view(l.index_offset, l.index_bytes, kTargetElementArray) + ",";
+    j += view(l.index_offset + l.index_bytes, l.position_bytes, kTargetArray);
+    if (!meshes[k].mesh.normals.empty()) {
+      j += "," +
+           view(l.index_offset + l.index_bytes + l.position_bytes, l.normal_bytes, kTargetArray);
+    }
   }
   j += "],\"accessors\":[";
-  j += "{\"bufferView\":0,\"componentType\":" + std::to_string(kComponentUInt) +
-       ",\"count\":" + std::to_string(m.triangles.size() * 3) + ",\"type\":\"SCALAR\"},";
-  j += "{\"bufferView\":1,\"componentType\":" + std::to_string(kComponentFloat) +
-       ",\"count\":" + std::to_string(m.positions.size()) +
-       ",\"type\":\"VEC3\",\"min\":" + vec(lo) + ",\"max\":" + vec(hi) + "}";
-  if (normals) {
-    j += ",{\"bufferView\":2,\"componentType\":" + std::to_string(kComponentFloat) +
-         ",\"count\":" + std::to_string(m.normals.size()) + ",\"type\":\"VEC3\"}";
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    const MeshView& m = meshes[k].mesh;
+    const std::size_t a = layout[k].first;
+    if (k) j += ",";
+    j += "{\"bufferView\":" + index(a) + ",\"componentType\":" + std::to_string(kComponentUInt) +
+         ",\"count\":" + std::to_string(m.triangles.size() * 3) + ",\"type\":\"SCALAR\"},";
+    j += "{\"bufferView\":" + index(a + 1) +
+         ",\"componentType\":" + std::to_string(kComponentFloat) +
+         ",\"count\":" + std::to_string(m.positions.size()) +
+         ",\"type\":\"VEC3\",\"min\":" + vec(bounds[k].first) +
+         ",\"max\":" + vec(bounds[k].second) + "}";
+    if (!m.normals.empty()) {
+      j += ",{\"bufferView\":" + index(a + 2) +
+           ",\"componentType\":" + std::to_string(kComponentFloat) +
+           ",\"count\":" + std::to_string(m.normals.size()) + ",\"type\":\"VEC3\"}";
+    }
   }
   j += "]}";
   return parts;
@@ -221,21 +330,20 @@ std::string encodeGlb(GltfParts parts) {
   return out;
 }
 
-}  // namespace
-
-Result<std::string> encodeMesh(const MeshView& mesh, MeshFormat format) {
-  COAB_TRY(checkMesh(mesh));
+// Encodes checked meshes; `scene` selects the scene form of the OBJ header.
+Result<std::string> encodeChecked(std::span<const NamedMeshView> meshes, MeshFormat format,
+                                  bool scene) {
   try {
     switch (format) {
       case MeshFormat::kObj:
-        return encodeObj(mesh);
+        return encodeObj(meshes, scene);
       case MeshFormat::kGltf: {
-        Result<GltfParts> parts = encodeGltfParts(mesh, /*embed_uri=*/true);
+        Result<GltfParts> parts = encodeGltfParts(meshes, /*embed_uri=*/true);
         if (!parts.ok()) return parts.error();
         return std::move(parts->json);
       }
       case MeshFormat::kGlb: {
-        Result<GltfParts> parts = encodeGltfParts(mesh, /*embed_uri=*/false);
+        Result<GltfParts> parts = encodeGltfParts(meshes, /*embed_uri=*/false);
         if (!parts.ok()) return parts.error();
         return encodeGlb(std::move(parts).value());
       }
@@ -249,8 +357,35 @@ Result<std::string> encodeMesh(const MeshView& mesh, MeshFormat format) {
   }
 }
 
+}  // namespace
+
+Result<std::string> encodeMesh(const MeshView& mesh, MeshFormat format) {
+  COAB_TRY(checkMesh(mesh));
+  const NamedMeshView one[1] = {{std::string(), mesh}};
+  return encodeChecked(one, format, /*scene=*/false);
+}
+
 Status writeMesh(const std::filesystem::path& path, const MeshView& mesh, MeshFormat format) {
   Result<std::string> bytes = encodeMesh(mesh, format);
+  if (!bytes.ok()) return bytes.error().withContext(path.string());
+  return writeFileAtomic(path, *bytes);
+}
+
+Result<std::string> encodeMeshScene(std::span<const NamedMeshView> meshes, MeshFormat format) {
+  if (meshes.empty()) return makeError(ErrorCode::kInvalidArgument, "mesh scene: no mesh");
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    const std::string what = "mesh scene: mesh " + std::to_string(k);
+    Status name_ok = checkName(meshes[k].name);
+    if (!name_ok.ok()) return name_ok.error().withContext(what);
+    Status mesh_ok = checkMesh(meshes[k].mesh);
+    if (!mesh_ok.ok()) return mesh_ok.error().withContext(what + " (" + meshes[k].name + ")");
+  }
+  return encodeChecked(meshes, format, /*scene=*/true);
+}
+
+Status writeMeshScene(const std::filesystem::path& path, std::span<const NamedMeshView> meshes,
+                      MeshFormat format) {
+  Result<std::string> bytes = encodeMeshScene(meshes, format);
   if (!bytes.ok()) return bytes.error().withContext(path.string());
   return writeFileAtomic(path, *bytes);
 }

@@ -23,6 +23,7 @@
 #include <glm/vec3.hpp>
 
 #include "coab/core/result.h"
+#include "coab/implicit/geometry.h"
 #include "coab/implicit/spectrum.h"
 #include "coab/mesh/triangle_mesh.h"
 
@@ -72,5 +73,12 @@ Result<PointSet> vertexPoints(const mesh::TriangleMesh& mesh,
 Result<PointSet> sampleTriangles(const std::vector<glm::vec3>& positions,
                                  const std::vector<glm::uvec3>& triangles, int count,
                                  std::uint64_t seed);
+
+// Area-uniform samples of the surface of `geometry`: implicit::tessellate at `resolution` cells
+// on the longest side (no reordering, no vertex normals, `threads` workers), then sampleTriangles
+// with `count` and `seed`; normals are the triangles'. Errors: those of tessellate (kEmpty: no
+// surface at this resolution) and sampleTriangles.
+Result<PointSet> sampleGeometrySurface(const implicit::AbstractionGeometry& geometry,
+                                       int resolution, int count, std::uint64_t seed, int threads);
 
 }  // namespace coab::abstraction

@@ -22,6 +22,7 @@
 #include <glm/vec3.hpp>
 
 #include "coab/core/result.h"
+#include "coab/core/utf8.h"
 #include "coab/implicit/geometry.h"
 #include "coab/mesh/triangle_mesh.h"
 
@@ -64,8 +65,8 @@ struct Spectrum {
 // element ("level 3, element 0: ...", levels counted from 1, elements from 0 within the level).
 Status validateSpectrum(const Spectrum& spectrum);
 
-// Ok when `text` is valid UTF-8 (no overlong forms, no surrogates, at most U+10FFFF).
-bool isValidUtf8(std::string_view text);
+// Ok when `text` is valid UTF-8 (coab/core/utf8.h).
+using coab::isValidUtf8;
 
 // The elements of levels 1..level, in order. level must be in 1..levelCount().
 std::vector<Element> elementsUpToLevel(const Spectrum& spectrum, int level);

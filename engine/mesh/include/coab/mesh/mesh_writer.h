@@ -7,11 +7,15 @@
 // format ("v", "vn", "f v//vn", indices from 1).
 //
 // Output is deterministic (the same mesh gives the same bytes): numbers are written as the
-// shortest decimal that reads back as the same float32, JSON members in a fixed order. glTF files
-// hold one mesh with one triangle primitive (UNSIGNED_INT indices, POSITION and, when given,
-// NORMAL), one node and one scene. Files are written through coab::writeFileAtomic.
+// shortest decimal that reads back as the same float32, JSON members in a fixed order. A glTF file
+// of one mesh holds one mesh with one triangle primitive (UNSIGNED_INT indices, POSITION and,
+// when given, NORMAL), one node and one scene. A mesh scene (encodeMeshScene) holds one such mesh
+// and one node per entry, both named, all nodes in the one scene (default scene 0) and all data in
+// one buffer, mesh after mesh (indices, positions, normals). Files are written through
+// coab::writeFileAtomic.
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
 #include <span>
 #include <string>
@@ -36,5 +40,32 @@ Result<std::string> encodeMesh(const MeshView& mesh, MeshFormat format);
 
 // encodeMesh, then writeFileAtomic. Errors name the path.
 Status writeMesh(const std::filesystem::path& path, const MeshView& mesh, MeshFormat format);
+
+// Longest mesh name encodeMeshScene accepts, in bytes.
+inline constexpr std::size_t kMaxMeshNameBytes = 1024;
+
+// One mesh of a mesh scene. name: 1..kMaxMeshNameBytes bytes of UTF-8 without control characters
+// (U+0000..U+001F, U+007F); names need not be unique.
+struct NamedMeshView {
+  std::string name;
+  MeshView mesh;
+};
+
+// Encodes several meshes as one file, in their order:
+//  - glTF / GLB: per entry one mesh (with "name") of one triangle primitive and one node (with
+//    "name", no transform) that instances it; scene 0 lists every node. Each primitive has its own
+//    accessors, so indices stay per mesh. A reader that merges the scene's primitives gets the
+//    sum of the vertex and triangle counts.
+//  - OBJ: a header line "# coabstract mesh scene: K meshes, V vertices, T triangles", then per
+//    entry "o <name>", its "v" and "vn" lines and its faces, with indices offset by the positions
+//    (and normals) of the entries before it.
+// Errors: kInvalidArgument (no mesh; a bad name or an invalid mesh as for encodeMesh, the message
+// naming "mesh k"), kUnsupported (another format), kLimitExceeded (a glTF buffer over 2^32 - 1
+// bytes in all, or out of memory).
+Result<std::string> encodeMeshScene(std::span<const NamedMeshView> meshes, MeshFormat format);
+
+// encodeMeshScene, then writeFileAtomic. Errors name the path.
+Status writeMeshScene(const std::filesystem::path& path, std::span<const NamedMeshView> meshes,
+                      MeshFormat format);
 
 }  // namespace coab::mesh

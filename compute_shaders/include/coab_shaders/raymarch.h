@@ -1,0 +1,148 @@
+// Data layout of the ray marcher (compute_shaders/raymarch.comp; host driver
+// engine/render/src/gpu_raymarch.cpp; CPU twin engine/render/src/render_scene.cpp, marchCpu),
+// shared by GLSL and C++ (see shared.h for the conventions).
+//
+// Buffers (set 0):
+//   kRaymarchBindingElements   ImplicitElement[] (implicit_layout.h) of every geometry, one after
+//                              the other; a geometry is the range [element_offset, +count).
+//   kRaymarchBindingInstances  RaymarchInstance[] in BVH leaf order (a leaf's instances are
+//                              contiguous); `index` is the instance's index in the scene.
+//   kRaymarchBindingNodes      RaymarchNode[]: the flattened BVH (render_scene.h: BvhNode).
+//   kRaymarchBindingStates     RaymarchState[] per pixel of the band being rendered: the march's
+//                              resumable state, and the outputs once phase == kRaymarchPhaseDone.
+//   kRaymarchBindingCounters   uint[kRaymarchMaxBatch]: counters[push.counter] += 1 for each pixel
+//                              still unfinished when its invocation stops.
+//
+// Iteration budget. Lavapipe silently stops a shader invocation after 65,535 loop iterations in
+// total, so no invocation may loop more than that. Each invocation counts what it spends: one unit
+// per iteration of its main loop (a BVH node or leaf slot visited, a phase change) plus, for each
+// evaluation of a geometry, that geometry's `cost` (an upper bound on the iterations of
+// implicit_eval.glsl's loops for it, see RaymarchInstance), and stops, saving its state, before a
+// step would exceed push.loop_budget (at most kRaymarchMaxLoopBudget). The host repeats the
+// dispatch until no pixel is left unfinished. Results do not depend on where the splits fall: the
+// saved state is exactly what the next dispatch resumes from.
+#ifndef COAB_SHADERS_RAYMARCH_H
+#define COAB_SHADERS_RAYMARCH_H
+
+#include "coab_shaders/implicit_layout.h"
+
+COAB_SHADERS_BEGIN
+
+// Workgroups are kRaymarchGroupSize x kRaymarchGroupSize pixels.
+COAB_CONST uint kRaymarchGroupSize = 8u;
+
+COAB_CONST uint kRaymarchBindingElements = 0u;
+COAB_CONST uint kRaymarchBindingInstances = 1u;
+COAB_CONST uint kRaymarchBindingNodes = 2u;
+COAB_CONST uint kRaymarchBindingStates = 3u;
+COAB_CONST uint kRaymarchBindingCounters = 4u;
+COAB_CONST uint kRaymarchBindingCount = 5u;
+
+// The loop budget: well under lavapipe's 65,535 iterations (the margin covers the loops around
+// the counted ones: the kernel's setup and the outer iteration guard).
+COAB_CONST uint kRaymarchMaxLoopBudget = 60000u;
+// Counters per batch of dispatches (the host submits at most this many dispatches at once).
+COAB_CONST uint kRaymarchMaxBatch = 64u;
+
+// Phases of a pixel's march, in order.
+COAB_CONST uint kRaymarchPhasePrimary = 0u;       // BVH traversal of the primary ray
+COAB_CONST uint kRaymarchPhasePrimaryMarch = 1u;  // sphere tracing one instance
+COAB_CONST uint kRaymarchPhaseRefine = 2u;        // F at the hit, choose the bracket
+COAB_CONST uint kRaymarchPhaseRefineAhead = 3u;   // steps of max(d, eps) past the hit
+COAB_CONST uint kRaymarchPhaseBisect = 4u;        // bisection of the bracket
+COAB_CONST uint kRaymarchPhaseNormal = 5u;        // gradient at the crossing
+COAB_CONST uint kRaymarchPhaseShadow = 6u;        // BVH traversal of the shadow ray
+COAB_CONST uint kRaymarchPhaseShadowMarch = 7u;   // penumbra march through one instance
+COAB_CONST uint kRaymarchPhaseAo = 8u;            // BVH query around one AO sample point
+COAB_CONST uint kRaymarchPhaseAoEval = 9u;        // distance to one instance at the sample point
+COAB_CONST uint kRaymarchPhaseLight = 10u;        // the lighting formula
+COAB_CONST uint kRaymarchPhaseDone = 11u;
+
+// Refinement: at most this many steps of max(d, eps) past the hit looking for F <= 0.
+COAB_CONST uint kRaymarchRefineSteps = 16u;
+// Refinement: bisection steps on the bracket of the crossing.
+COAB_CONST uint kRaymarchBisectionSteps = 16u;
+// Ambient occlusion samples along the normal.
+COAB_CONST uint kRaymarchAoSamples = 5u;
+
+// One instance. Its frame point is frame = M world + c with M's rows m0..m2 (xyz; w: c's
+// component); the world normal is normalize(M^T grad_frame) (M = R^T / S: same direction as
+// R grad). Bounds: the world box, already widened by the hit tolerance.
+struct RaymarchInstance {
+  vec4 m0;
+  vec4 m1;
+  vec4 m2;
+  vec4 bounds_min;  // xyz; w: 0
+  vec4 bounds_max;  // xyz; w: 0
+  vec4 scales;      // x: S; y: S / L_G (world distance bound per unit of F); z: AO radius (world)
+  uint element_offset;
+  uint element_count;
+  uint cost;   // loop iterations of one evaluation (see above)
+  uint index;  // the instance's index in the scene
+};
+
+struct RaymarchNode {
+  vec4 bounds_min;  // xyz; w unused
+  vec4 bounds_max;
+  uint first;  // leaves: first instance (RaymarchInstance index)
+  uint count;  // leaves: 1..4; inner nodes: 0
+  uint skip;   // the node after this subtree
+  uint reserved;
+};
+
+// A pixel's state. Outputs (valid once phase == kRaymarchPhaseDone): normal_depth (xyz: unit
+// normal facing the camera, zero on a miss; w: depth, +infinity on a miss), light, instance.
+struct RaymarchState {
+  vec4 normal_depth;
+  float light;
+  uint instance;  // hit instance (RaymarchInstance index during the march; scene index at the end)
+  uint phase;
+  uint node;     // BVH cursor: node
+  uint slot;     // BVH cursor: 0 = test the node, k >= 1 = test the leaf's instance k - 1
+  uint current;  // the instance being marched or evaluated
+  uint steps;    // steps of the current march / bisection steps / AO sample index
+  uint reserved;
+  float t;          // march parameter / bisection upper end
+  float t_end;      // end of the current instance's interval
+  float t_prev;     // the previous march point / bisection lower end
+  float best_t;     // the closest hit so far (primary), +infinity before
+  float best_prev;  // the march point before the closest hit
+  float shadow;     // the penumbra term (1 = lit)
+  float occlusion;  // sum of the AO samples' occlusion
+  float dmin;       // the current AO sample's distance
+};
+
+struct RaymarchPush {
+  vec4 eye;         // xyz; w: hit tolerance eps (world)
+  vec4 forward;     // xyz: unit view direction; w: the shadow penumbra factor k
+  vec4 right;       // xyz: r tan(fov / 2) aspect; w: image width (an integer, exact in float)
+  vec4 up;          // xyz: u tan(fov / 2); w: image height (an integer, exact in float)
+  vec4 light;       // xyz: unit direction toward the key light; w: key intensity
+  vec4 sky_up;      // xyz: unit world up; w: sky ambient
+  uint row_offset;  // first image row of this band
+  uint band_rows;   // rows in this band (the state buffer holds width * band_rows states)
+  uint node_count;
+  uint max_steps;
+  uint flags;        // bit 0: shadows, bit 1: ambient occlusion
+  uint loop_budget;  // <= kRaymarchMaxLoopBudget
+  uint counter;      // index into the counters of this dispatch
+  float ground_ambient;
+};
+
+COAB_CONST uint kRaymarchFlagShadows = 1u;
+COAB_CONST uint kRaymarchFlagAo = 2u;
+COAB_CONST uint kRaymarchFlagInit = 4u;  // this dispatch starts the band: initialize every state
+
+COAB_SHADERS_END
+
+#ifdef __cplusplus
+namespace coab::shaders {
+static_assert(sizeof(RaymarchInstance) == 112);
+static_assert(sizeof(RaymarchNode) == 48);
+static_assert(sizeof(RaymarchState) == 80);
+static_assert(offsetof(RaymarchState, t) == 48);
+static_assert(sizeof(RaymarchPush) == 128);  // the minimum push-constant size Vulkan guarantees
+}  // namespace coab::shaders
+#endif
+
+#endif  // COAB_SHADERS_RAYMARCH_H
