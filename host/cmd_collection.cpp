@@ -264,30 +264,36 @@ int runCollection(const CollectionCliOptions& o) {
     std::fprintf(stderr, "coabstract: collection of %zu models (cache: %s)\n", files.size(),
                  options.cache_dir.empty() ? "none" : options.cache_dir.string().c_str());
   }
-  LoadProgress progress;
-  if (!o.quiet) {
-    progress = [](const LoadEvent& e) {
-      switch (e.kind) {
-        case LoadEvent::Kind::kCacheHit:
-          std::fprintf(stderr, "  [%d/%d] from the cache: %s\n", e.model + 1, e.models,
-                       e.message.c_str());
-          break;
-        case LoadEvent::Kind::kCacheRebuilt:
-          std::fprintf(stderr, "  [%d/%d] rebuilding a bad cache entry: %s\n", e.model + 1,
-                       e.models, e.message.c_str());
-          break;
-        case LoadEvent::Kind::kBuilding:
-          std::fprintf(stderr, "  [%d/%d] building the spectrum of %s\n", e.model + 1, e.models,
-                       e.message.c_str());
-          break;
-        case LoadEvent::Kind::kLevel:
-          std::fprintf(stderr, "        %s\n", e.message.c_str());
-          break;
-        case LoadEvent::Kind::kBuilt:
-          break;
-      }
-    };
-  }
+  // Progress unless --quiet; cache problems always (the collection goes on without them).
+  LoadProgress progress = [quiet = o.quiet](const LoadEvent& e) {
+    if (quiet && e.kind != LoadEvent::Kind::kCacheRebuilt &&
+        e.kind != LoadEvent::Kind::kCacheNotStored) {
+      return;
+    }
+    switch (e.kind) {
+      case LoadEvent::Kind::kCacheHit:
+        std::fprintf(stderr, "  [%d/%d] from the cache: %s\n", e.model + 1, e.models,
+                     e.message.c_str());
+        break;
+      case LoadEvent::Kind::kCacheRebuilt:
+        std::fprintf(stderr, "  [%d/%d] rebuilding a bad cache entry: %s\n", e.model + 1, e.models,
+                     e.message.c_str());
+        break;
+      case LoadEvent::Kind::kBuilding:
+        std::fprintf(stderr, "  [%d/%d] building the spectrum of %s\n", e.model + 1, e.models,
+                     e.message.c_str());
+        break;
+      case LoadEvent::Kind::kCacheNotStored:
+        std::fprintf(stderr, "  [%d/%d] warning: not cached: %s\n", e.model + 1, e.models,
+                     e.message.c_str());
+        break;
+      case LoadEvent::Kind::kLevel:
+        std::fprintf(stderr, "        %s\n", e.message.c_str());
+        break;
+      case LoadEvent::Kind::kBuilt:
+        break;
+    }
+  };
   const auto load_start = std::chrono::steady_clock::now();
   Result<std::vector<LoadedModel>> loaded = loadModels(files, options, progress);
   const double load_seconds = secondsSince(load_start);

@@ -141,6 +141,7 @@ target_compile_definitions(coab_coabstraction_tests PRIVATE
 coab_add_test(coab_render_tests LABEL cpu
   SOURCES
     render/test_contact_sheet.cpp
+    render/test_golden.cpp
     render/test_raymarch.cpp
     render/test_reference.cpp
   LIBS coab_render coab_implicit coab_mesh PkgConfig::STB)

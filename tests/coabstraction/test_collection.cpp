@@ -149,6 +149,25 @@ TEST(Collection, CorruptedOrStaleEntriesAreRebuilt) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Collection, ACacheThatCannotBeWrittenIsAWarning) {
+  const std::filesystem::path dir = freshDir("coab_collection_unwritable");
+  const std::vector<std::filesystem::path> files = writeModels(dir);
+  // The cache "folder" is a regular file: creating it fails whoever runs the test (root too).
+  std::ofstream(dir / "not_a_folder") << "x";
+  const CollectionOptions options = smallCollectionOptions(dir / "not_a_folder");
+  std::vector<LoadEvent> events;
+  const std::vector<std::filesystem::path> one = {files[2]};
+  Result<std::vector<LoadedModel>> loaded =
+      loadModels(one, options, [&](const LoadEvent& e) { events.push_back(e); });
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  EXPECT_EQ(loaded->size(), 1u);
+  bool warned = false;
+  for (const LoadEvent& e : events)
+    warned = warned || e.kind == LoadEvent::Kind::kCacheNotStored;
+  EXPECT_TRUE(warned);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Collection, SceneHoldsEveryModelAtItsChosenLevelOnTheGrid) {
   const std::filesystem::path dir = freshDir("coab_collection_scene");
   const std::vector<std::filesystem::path> files = writeModels(dir);

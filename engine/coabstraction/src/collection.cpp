@@ -305,7 +305,11 @@ Result<std::vector<LoadedModel>> loadModels(std::span<const std::filesystem::pat
     if (!data.ok()) return data.error();
     model.seconds = seconds(start);
     model.data = std::move(*data);
-    if (cache) COAB_TRY(cache->store(key, model.data));
+    if (cache) {
+      if (Status stored = cache->store(key, model.data); !stored.ok()) {
+        emit(LoadEvent::Kind::kCacheNotStored, i, stored.error().message);
+      }
+    }
     emit(LoadEvent::Kind::kBuilt, i, file.string());
     out.push_back(std::move(model));
   }

@@ -94,16 +94,20 @@ struct LoadedModel {
 
 // Events of loadModels, for progress on the terminal.
 struct LoadEvent {
-  enum class Kind { kCacheHit, kBuilding, kBuilt, kCacheRebuilt, kLevel } kind = Kind::kBuilding;
+  enum class Kind { kCacheHit, kBuilding, kBuilt, kCacheRebuilt, kCacheNotStored, kLevel };
+  Kind kind = Kind::kBuilding;
   int model = 0;  // index in the inputs
   int models = 0;
-  std::string message;  // kCacheRebuilt: why the entry was rejected; kLevel: the level line
+  // kCacheRebuilt: why the entry was rejected; kCacheNotStored: why it could not be written (the
+  // model is used all the same); kLevel: the level line.
+  std::string message;
 };
 using LoadProgress = std::function<void(const LoadEvent&)>;
 
 // Every input's data, in input order: from the cache when an entry exists and reads back intact,
-// else built (and stored when a cache is given; a corrupted entry is rebuilt and replaced).
-// Errors: the first model that cannot be built (the message names its file), cache write errors.
+// else built (and stored when a cache is given; a corrupted entry is rebuilt and replaced; a cache
+// that cannot be written is reported as kCacheNotStored and does not stop the collection).
+// Errors: the first model that cannot be built or read (the message names its file).
 Result<std::vector<LoadedModel>> loadModels(std::span<const std::filesystem::path> files,
                                             const CollectionOptions& options,
                                             const LoadProgress& progress = {});
