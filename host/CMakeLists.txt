@@ -9,6 +9,7 @@ add_executable(coabstract
   cmd_collection.cpp
   cmd_render.cpp
   cmd_spectrum.cpp
+  host_paths.cpp
   spectrum_flags.cpp
 )
 target_link_libraries(coabstract PRIVATE coab_coabstraction coab_abstraction coab_render coab_diffusion coab_implicit coab_gpu coab_mesh coab_core

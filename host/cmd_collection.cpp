@@ -59,33 +59,12 @@ struct CollectionCliOptions {
   bool json = false;
 };
 
-bool isMeshFile(const std::filesystem::path& p) {
-  const std::string ext = lowerExtension(p);
-  return ext == "obj" || ext == "gltf" || ext == "glb" || ext == "ply" || ext == "off" ||
-         ext == "stl";
-}
-
-std::filesystem::path defaultCacheDir() {
-  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) {
-    return std::filesystem::path(xdg) / "coabstract" / "spectra";
-  }
-  if (const char* home = std::getenv("HOME"); home && *home) {
-    return std::filesystem::path(home) / ".cache" / "coabstract" / "spectra";
-  }
-  return {};
-}
-
 // The development collections' folder (scripts/fetch_data.sh): $COAB_DATA_DIR, else
-// $XDG_CACHE_HOME/coabstract/data, else ~/.cache/coabstract/data.
+// userCacheDir() / data.
 std::filesystem::path defaultDataDir() {
   if (const char* dir = std::getenv("COAB_DATA_DIR"); dir && *dir) return dir;
-  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) {
-    return std::filesystem::path(xdg) / "coabstract" / "data";
-  }
-  if (const char* home = std::getenv("HOME"); home && *home) {
-    return std::filesystem::path(home) / ".cache" / "coabstract" / "data";
-  }
-  return {};
+  const std::filesystem::path cache = userCacheDir();
+  return cache.empty() ? cache : cache / "data";
 }
 
 // The models named by the inputs, with their placements (empty: grid). Errors name the input.
@@ -96,19 +75,9 @@ Result<std::vector<coabstraction::CollectionInput>> expandInputs(
     const std::filesystem::path path(input);
     std::error_code ec;
     if (std::filesystem::is_directory(path, ec)) {
-      std::vector<std::filesystem::path> files;
-      for (const auto& entry : std::filesystem::directory_iterator(path, ec)) {
-        if (entry.is_regular_file(ec) && isMeshFile(entry.path())) files.push_back(entry.path());
-      }
-      if (ec) {
-        return makeError(ErrorCode::kIoError,
-                         input + ": cannot list the folder (" + ec.message() + ")");
-      }
-      std::sort(files.begin(), files.end());
-      if (files.empty()) {
-        return makeError(ErrorCode::kEmpty, input + ": the folder holds no mesh file");
-      }
-      for (const std::filesystem::path& f : files)
+      Result<std::vector<std::filesystem::path>> files = meshFilesInFolder(path);
+      if (!files.ok()) return files.error();
+      for (const std::filesystem::path& f : *files)
         out.push_back({f, {}});
     } else if (lowerExtension(path) == "json") {
       Result<std::vector<coabstraction::CollectionInput>> placed =
@@ -246,7 +215,8 @@ int runCollection(const CollectionCliOptions& o) {
     options.optimizer.genetic.polish = false;
   }
   if (!o.no_cache) {
-    options.cache_dir = o.cache.empty() ? defaultCacheDir() : std::filesystem::path(o.cache);
+    options.cache_dir = o.cache;
+    if (o.cache.empty() && !userCacheDir().empty()) options.cache_dir = userCacheDir() / "spectra";
   }
 
   Result<std::vector<CollectionInput>> inputs = expandInputs(o.inputs);

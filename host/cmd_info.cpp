@@ -38,23 +38,13 @@ std::vector<fs::path> expandInputs(const std::vector<std::string>& inputs, bool&
   for (const std::string& input : inputs) {
     std::error_code ec;
     if (fs::is_directory(input, ec)) {
-      std::vector<fs::path> found;
-      for (const fs::directory_entry& e : fs::directory_iterator(input, ec)) {
-        if (e.is_regular_file(ec) && mesh::formatFromName(lowerExtension(e.path()))) {
-          found.push_back(e.path());
-        }
-      }
-      if (ec) {
-        std::fprintf(stderr, "coabstract: %s: cannot list folder: %s\n", input.c_str(),
-                     ec.message().c_str());
+      Result<std::vector<fs::path>> found = meshFilesInFolder(input);
+      if (!found.ok()) {
+        std::fprintf(stderr, "coabstract: %s\n", found.error().message.c_str());
         ok = false;
+        continue;
       }
-      std::sort(found.begin(), found.end());
-      if (found.empty()) {
-        std::fprintf(stderr, "coabstract: %s: folder holds no mesh files\n", input.c_str());
-        ok = false;
-      }
-      files.insert(files.end(), found.begin(), found.end());
+      files.insert(files.end(), found->begin(), found->end());
     } else {
       files.emplace_back(input);
     }

@@ -3,11 +3,15 @@
 // 0 success, 1 bad input (a file that cannot be used), 2 usage error (bad options).
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "coab/core/result.h"
 
 namespace coab::host {
 
@@ -23,6 +27,15 @@ inline constexpr int kLevelFirst = 0;
 inline constexpr int kLevelLast = -1;
 inline constexpr int kLevelChosen = -2;
 std::optional<int> parseLevelWord(const std::string& word);
+
+// The mesh files directly in `folder` (by extension, mesh::formatFromName), sorted by name.
+// Errors: kIoError "<folder>: cannot list folder: ...", kEmpty "<folder>: folder holds no mesh
+// files" (host_paths.cpp).
+Result<std::vector<std::filesystem::path>> meshFilesInFolder(const std::filesystem::path& folder);
+
+// The user's cache folder for the program: $XDG_CACHE_HOME/coabstract, else
+// ~/.cache/coabstract; empty when neither variable is set.
+std::filesystem::path userCacheDir();
 
 void addInfoCommand(CLI::App& app, Action& run);
 void addDevicesCommand(CLI::App& app, Action& run);

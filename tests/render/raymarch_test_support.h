@@ -2,8 +2,10 @@
 // primitives with known surfaces, and seeded random collections of random spectra.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -15,6 +17,7 @@
 #define COAB_EXAMPLES_DIR "/nonexistent"
 #endif
 #include "coab/implicit/spectrum.h"
+#include "coab/render/camera.h"
 #include "coab/render/render_scene.h"
 #include "implicit/implicit_test_support.h"
 
@@ -95,6 +98,39 @@ inline glm::dmat3 rotationAbout(const glm::dvec3& axis, double degrees) {
     r[j] = e * c + glm::cross(u, e) * s + u * glm::dot(u, e) * (1.0 - c);
   }
   return r;
+}
+
+// Ray / axis-aligned box intersection (slabs): the entry distance and the entry face's outward
+// normal; false on a miss. `margin` receives how far the entry point is from the face's border
+// (in world units) so tests can keep away from the box's edges.
+inline bool hitBox(const Ray& ray, const glm::dvec3& lo, const glm::dvec3& hi, double& t,
+                   glm::dvec3& normal, double& margin) {
+  double t0 = -std::numeric_limits<double>::infinity(), t1 = -t0;
+  int axis = -1;
+  for (int k = 0; k < 3; ++k) {
+    if (ray.direction[k] == 0.0) {
+      if (ray.origin[k] < lo[k] || ray.origin[k] > hi[k]) return false;
+      continue;
+    }
+    double a = (lo[k] - ray.origin[k]) / ray.direction[k];
+    double b = (hi[k] - ray.origin[k]) / ray.direction[k];
+    if (a > b) std::swap(a, b);
+    if (a > t0) {
+      t0 = a;
+      axis = k;
+    }
+    t1 = std::min(t1, b);
+  }
+  if (t0 > t1 || t0 <= 0.0 || axis < 0) return false;
+  t = t0;
+  normal = glm::dvec3(0.0);
+  normal[axis] = ray.direction[axis] > 0.0 ? -1.0 : 1.0;
+  const glm::dvec3 p = ray.origin + t * ray.direction;
+  margin = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    if (k != axis) margin = std::min({margin, p[k] - lo[k], hi[k] - p[k]});
+  }
+  return true;
 }
 
 }  // namespace coab::render::testing

@@ -56,31 +56,6 @@ RenderBuffers march(const RenderScene& scene, const Camera& camera, const MarchO
   return r.ok() ? std::move(r).value() : RenderBuffers{};
 }
 
-// Analytic ray / axis-aligned box: entry distance and the entry face's outward normal.
-bool rayAabb(const Ray& ray, const glm::dvec3& lo, const glm::dvec3& hi, double& t, glm::dvec3& n) {
-  double t0 = -1e300, t1 = 1e300;
-  int axis = -1;
-  for (int k = 0; k < 3; ++k) {
-    if (std::abs(ray.direction[k]) < 1e-15) {
-      if (ray.origin[k] < lo[k] || ray.origin[k] > hi[k]) return false;
-      continue;
-    }
-    double a = (lo[k] - ray.origin[k]) / ray.direction[k];
-    double b = (hi[k] - ray.origin[k]) / ray.direction[k];
-    if (a > b) std::swap(a, b);
-    if (a > t0) {
-      t0 = a;
-      axis = k;
-    }
-    t1 = std::min(t1, b);
-  }
-  if (t0 > t1 || t0 < 0.0 || axis < 0) return false;
-  t = t0;
-  n = glm::dvec3(0.0);
-  n[axis] = ray.direction[axis] < 0.0 ? 1.0 : -1.0;
-  return true;
-}
-
 double angleDegrees(const glm::dvec3& a, const glm::dvec3& b) {
   return std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0)) * 180.0 /
          kPi;
@@ -271,7 +246,8 @@ TEST(RayMarchCpu, BoxMatchesAnalyticDepthAndNormal) {
       double t;
       glm::dvec3 n;
       const std::size_t i = static_cast<std::size_t>(y) * o.width + x;
-      if (!rayAabb(ray, -h, h, t, n)) continue;
+      double margin = 0.0;
+      if (!testing::hitBox(ray, -h, h, t, n, margin)) continue;
       const glm::dvec3 p = ray.origin + t * ray.direction;
       bool interior = true;
       for (int k = 0; k < 3; ++k) {
@@ -340,7 +316,8 @@ TEST(RayMarchCpu, ThinSlabAtGrazingAnglesIsNeverSkipped) {
       const Ray ray = primaryRay(cam, x, y, o.width, o.height);
       double t;
       glm::dvec3 n;
-      if (!rayAabb(ray, -h, h, t, n) || n.y != 1.0) continue;
+      double margin = 0.0;
+      if (!testing::hitBox(ray, -h, h, t, n, margin) || n.y != 1.0) continue;
       const glm::dvec3 p = ray.origin + t * ray.direction;
       if (std::abs(p.x) > 0.48 || std::abs(p.z) > 0.48) continue;
       ++checked;

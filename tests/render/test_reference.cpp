@@ -20,6 +20,7 @@
 #include "coab/render/reference_renderer.h"
 #include "coab/render/render_scene.h"
 #include "coab/render/shading.h"
+#include "render/raymarch_test_support.h"
 
 namespace coab::render {
 namespace {
@@ -67,39 +68,6 @@ RenderScene build(const Scene& scene, LevelChoice levels = {}) {
   Result<RenderScene> rs = buildRenderScene(scene, levels);
   EXPECT_TRUE(rs.ok()) << (rs.ok() ? "" : rs.error().message);
   return rs.ok() ? std::move(rs).value() : RenderScene{};
-}
-
-// Ray / axis-aligned box intersection (slabs): the entry distance and the entry face's outward
-// normal; false on a miss. `margin` receives how far the entry point is from the face's border
-// (in world units) so tests can keep away from the box's edges.
-bool hitBox(const Ray& ray, const glm::dvec3& lo, const glm::dvec3& hi, double& t,
-            glm::dvec3& normal, double& margin) {
-  double t0 = -std::numeric_limits<double>::infinity(), t1 = -t0;
-  int axis = -1;
-  for (int k = 0; k < 3; ++k) {
-    if (ray.direction[k] == 0.0) {
-      if (ray.origin[k] < lo[k] || ray.origin[k] > hi[k]) return false;
-      continue;
-    }
-    double a = (lo[k] - ray.origin[k]) / ray.direction[k];
-    double b = (hi[k] - ray.origin[k]) / ray.direction[k];
-    if (a > b) std::swap(a, b);
-    if (a > t0) {
-      t0 = a;
-      axis = k;
-    }
-    t1 = std::min(t1, b);
-  }
-  if (t0 > t1 || t0 <= 0.0 || axis < 0) return false;
-  t = t0;
-  normal = glm::dvec3(0.0);
-  normal[axis] = ray.direction[axis] > 0.0 ? -1.0 : 1.0;
-  const glm::dvec3 p = ray.origin + t * ray.direction;
-  margin = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < 3; ++k) {
-    if (k != axis) margin = std::min({margin, p[k] - lo[k], hi[k] - p[k]});
-  }
-  return true;
 }
 
 ReferenceOptions smallOptions(int w, int h) {
@@ -156,7 +124,7 @@ TEST(Reference, OneTransformedBoxHasAnalyticDepthAndNormals) {
       const Ray ray = primaryRay(camera, x, y, w, h);
       double t = 0.0, margin = 0.0;
       glm::dvec3 n;
-      const bool hit = hitBox(ray, lo, hi, t, n, margin);
+      const bool hit = testing::hitBox(ray, lo, hi, t, n, margin);
       if (hit && margin > 2.0 * cell) {
         ++hits;
         ASSERT_EQ(b.instance[i], 0u) << x << ", " << y;
@@ -169,7 +137,7 @@ TEST(Reference, OneTransformedBoxHasAnalyticDepthAndNormals) {
         // cell (the ray passes the box at a distance; test: the box grown by a cell is missed).
         double tg, mg;
         glm::dvec3 ng;
-        if (!hitBox(ray, lo - cell, hi + cell, tg, ng, mg)) {
+        if (!testing::hitBox(ray, lo - cell, hi + cell, tg, ng, mg)) {
           ++misses;
           EXPECT_EQ(b.instance[i], kNoInstance) << x << ", " << y;
           EXPECT_TRUE(std::isinf(b.depth[i]));
