@@ -1,14 +1,22 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// The ray marcher: one invocation per pixel of a band of rows, each advancing its pixel's march
-// (render_scene.h, MarchOptions) by at most push.loop_budget loop units and saving its state
-// (coab_shaders/raymarch.h). Its specification is the CPU twin, marchPixel in
-// engine/render/src/render_scene.cpp, which this file follows statement for statement in float32.
-// Host driver: engine/render/src/gpu_raymarch.cpp.
+#extension GL_KHR_shader_subgroup_arithmetic : require
+#extension GL_KHR_shader_subgroup_ballot : require
+// The ray marcher, two kernels by spec constant (coab_shaders/raymarch.h): the walk (one
+// invocation per pixel of a band: the primary ray's BVH walk to its first candidate, listing the
+// pixels not done) and the march (one invocation per list entry, each subgroup advancing its
+// pixels by at most push.loop_budget loop passes and saving their state). Its specification is the
+// CPU twin, marchPixel in engine/render/src/render_scene.cpp, whose phases and arithmetic it
+// follows in float32 (the order of the phases' steps within a pass differs, not their results;
+// affine faces are evaluated in folded form, raymarch.h). Host driver:
+// engine/render/src/gpu_raymarch.cpp.
 
 #include "coab_shaders/raymarch.h"
 
-layout(local_size_x = kRaymarchGroupSize, local_size_y = kRaymarchGroupSize) in;
+// Workgroups of 64 invocations (raymarch.h: the walk and the march). In the walk, each run of 8
+// consecutive invocations (one SIMD vector on lavapipe) takes a 4 x 2 block of pixels, more
+// compact than a row of 8, so its rays stay together longer; the list keeps that order.
+layout(local_size_x = kRaymarchGroupSize * kRaymarchGroupSize) in;
 
 layout(std430, binding = kRaymarchBindingElements) readonly buffer ImplicitElements {
   ImplicitElement implicit_elements[];
@@ -19,10 +27,225 @@ layout(std430, binding = kRaymarchBindingInstances) readonly buffer Instances {
 layout(std430, binding = kRaymarchBindingNodes) readonly buffer Nodes { RaymarchNode nodes[]; };
 layout(std430, binding = kRaymarchBindingStates) buffer States { RaymarchState states[]; };
 layout(std430, binding = kRaymarchBindingCounters) buffer Counters { uint counters[]; };
+layout(std430, binding = kRaymarchBindingAffine) readonly buffer AffineElements {
+  RaymarchAffineElement affine_elements[];
+};
+layout(std430, binding = kRaymarchBindingList) buffer PixelList { uint pixel_list[]; };
+layout(std430, binding = kRaymarchBindingResults) writeonly buffer Results {
+  RaymarchResult results[];
+};
+layout(constant_id = kRaymarchSpecAffine) const uint kAffine = 0u;
+layout(constant_id = kRaymarchSpecWalk) const uint kWalk = 0u;
 
 layout(push_constant, std430) uniform Push { RaymarchPush pc; };
 
 #include "coab_shaders/implicit_eval.glsl"
+
+// The evaluation of implicit_eval.glsl (implicitEvaluateRange) with the same arithmetic, term for
+// term, written for SIMD-on-CPU devices (lavapipe), which execute every branch of the code under
+// a lane mask and every local-array or buffer access with a dynamic index as one load per lane:
+// the subvolume is evaluated at one call site per half (the original's two call sites, one per
+// half, both run there), the polynomial's monomials are picked by selects instead of local arrays
+// indexed dynamically, and planar and lateral faces share one coefficient loop. Its loop passes
+// are bounded by rmEvaluationCost in engine/render/src/gpu_raymarch.cpp (raymarch.h).
+float rmPow(float p1, float p2, float p3, float p4, int i) {
+  return i == 0 ? 1.0 : (i == 1 ? p1 : (i == 2 ? p2 : (i == 3 ? p3 : p4)));
+}
+
+float rmSubvolume(uint e, vec3 x, out vec3 grad) {
+  vec3 o = implicit_elements[e].origin.xyz;
+  vec3 ax = implicit_elements[e].axis_x.xyz;
+  vec3 ay = implicit_elements[e].axis_y.xyz;
+  vec3 az = implicit_elements[e].axis_z.xyz;
+  vec3 w = x - o;
+  vec3 p = vec3(dot(ax, w), dot(ay, w), dot(az, w));
+  vec3 c = implicit_elements[e].clip_center.xyz;
+  vec3 h = implicit_elements[e].clip_half.xyz;
+
+  vec3 rel = p - c;
+  vec3 d = abs(rel) - h;
+  vec3 pos = max(d, vec3(0.0));
+  bool outside = d.x > 0.0 || d.y > 0.0 || d.z > 0.0;
+  int m = 0;
+  if (d.y > d[m]) m = 1;
+  if (d.z > d[m]) m = 2;
+  float best = outside ? length(pos) : d[m];
+  vec3 best_grad = vec3(0.0);
+  if (outside) {
+    best_grad = vec3(rel.x < 0.0 ? -pos.x : pos.x, rel.y < 0.0 ? -pos.y : pos.y,
+                     rel.z < 0.0 ? -pos.z : pos.z) / best;
+  } else {
+    best_grad[m] = rel[m] < 0.0 ? -1.0 : 1.0;
+  }
+
+  vec3 lo = c - h;
+  vec3 hi = c + h;
+  vec3 q = min(max(p, lo), hi);
+  vec3 mask = vec3(greaterThanEqual(p, lo)) * vec3(lessThanEqual(p, hi));
+  float rho = sqrt(q.x * q.x + q.y * q.y);
+  uint faces = min(implicit_elements[e].face_count, kImplicitMaxFaces);
+  uint f = 0u;
+  do {
+    bool planar = implicit_elements[e].faces[f].kind == kImplicitFacePlanar;
+    vec4 f_origin = implicit_elements[e].faces[f].origin;
+    vec4 f_u = implicit_elements[e].faces[f].u;
+    vec3 fv = implicit_elements[e].faces[f].v.xyz;
+    vec3 fn = implicit_elements[e].faces[f].n.xyz;
+    vec3 dd = q - f_origin.xyz;
+    float inv_u = f_origin.w;
+    float inv_v = f_u.w;
+    vec3 fu = f_u.xyz;
+    float s = dot(fu, dd) * inv_u;
+    float t = planar ? dot(fv, dd) * inv_v : q.z * inv_v;
+    float s2 = s * s, s3 = s2 * s, s4 = s3 * s;
+    float t2 = t * t, t3 = t2 * t, t4 = t3 * t;
+    uint count = min(implicit_elements[e].faces[f].coefficient_count, planar ? 15u : 5u);
+    float value = 0.0;
+    float ds = 0.0;
+    float dt = 0.0;
+    float pp = 1.0;
+    float pp_1 = 0.0;
+    uint k = 0u;
+    do {
+      if (k >= count) break;
+      float cf = implicit_elements[e].faces[f].c[k >> 2u][k & 3u];
+      // Planar: total degree n = floor of the triangular root, i = n - (k - n (n + 1) / 2).
+      int n = k < 1u ? 0 : (k < 3u ? 1 : (k < 6u ? 2 : (k < 10u ? 3 : 4)));
+      int jj = int(k) - n * (n + 1) / 2;
+      int ii = n - jj;
+      int i = planar ? ii : int(k);
+      float psi = rmPow(s, s2, s3, s4, ii);
+      float ptj = rmPow(t, t2, t3, t4, jj);
+      float term = planar ? cf * psi * ptj : cf * pp;
+      value += term;
+      float dsi = i > 0 ? (planar ? cf * float(ii) * rmPow(s, s2, s3, s4, ii - 1) * ptj
+                                  : cf * float(i) * pp_1)
+                        : 0.0;
+      if (planar) {
+        if (ii > 0) ds += dsi;
+        if (jj > 0) dt += cf * float(jj) * psi * rmPow(t, t2, t3, t4, jj - 1);
+      } else {
+        if (i > 0) dt += dsi;
+      }
+      pp_1 = pp;
+      pp *= t;
+      ++k;
+    } while (k < count);
+    float g;
+    vec3 fg;
+    if (planar) {
+      g = dot(fn, dd) - value;
+      fg = fn - (ds * inv_u) * fu - (dt * inv_v) * fv;
+    } else {
+      g = rho - value;
+      fg = vec3(rho > 0.0 ? q.x / rho : 0.0, rho > 0.0 ? q.y / rho : 0.0, -dt * inv_v);
+    }
+    if (f < faces && g > best) {
+      best = g;
+      best_grad = fg * mask;
+    }
+    ++f;
+  } while (f < faces);
+  grad = ax * best_grad.x + ay * best_grad.y + az * best_grad.z;
+  return best;
+}
+
+// rmSubvolume on an affine element (raymarch.h): the same clip box term and tie rule.
+float rmSubvolumeAffine(uint e, vec3 x, out vec3 grad) {
+  vec3 o = affine_elements[e].origin.xyz;
+  vec3 ax = affine_elements[e].axis_x.xyz;
+  vec3 ay = affine_elements[e].axis_y.xyz;
+  vec3 az = affine_elements[e].axis_z.xyz;
+  vec3 w = x - o;
+  vec3 p = vec3(dot(ax, w), dot(ay, w), dot(az, w));
+  vec3 c = affine_elements[e].clip_center.xyz;
+  vec3 h = affine_elements[e].clip_half.xyz;
+
+  vec3 rel = p - c;
+  vec3 d = abs(rel) - h;
+  vec3 pos = max(d, vec3(0.0));
+  bool outside = d.x > 0.0 || d.y > 0.0 || d.z > 0.0;
+  int m = 0;
+  if (d.y > d[m]) m = 1;
+  if (d.z > d[m]) m = 2;
+  float best = outside ? length(pos) : d[m];
+  vec3 best_grad = vec3(0.0);
+  if (outside) {
+    best_grad = vec3(rel.x < 0.0 ? -pos.x : pos.x, rel.y < 0.0 ? -pos.y : pos.y,
+                     rel.z < 0.0 ? -pos.z : pos.z) / best;
+  } else {
+    best_grad[m] = rel[m] < 0.0 ? -1.0 : 1.0;
+  }
+
+  vec3 lo = c - h;
+  vec3 hi = c + h;
+  vec3 q = min(max(p, lo), hi);
+  vec3 mask = vec3(greaterThanEqual(p, lo)) * vec3(lessThanEqual(p, hi));
+  float rho = sqrt(q.x * q.x + q.y * q.y);
+  vec3 radial = vec3(rho > 0.0 ? q.x / rho : 0.0, rho > 0.0 ? q.y / rho : 0.0, 0.0);
+  uint lateral = affine_elements[e].lateral_mask;
+  uint faces = min(affine_elements[e].face_count, kImplicitMaxFaces);
+  uint f = 0u;
+  do {
+    vec4 a = affine_elements[e].faces[f];
+    bool is_lateral = ((lateral >> f) & 1u) != 0u;
+    float g = dot(a.xyz, q) + a.w + (is_lateral ? rho : 0.0);
+    if (f < faces && g > best) {
+      best = g;
+      best_grad = (is_lateral ? a.xyz + radial : a.xyz) * mask;
+    }
+    ++f;
+  } while (f < faces);
+  grad = ax * best_grad.x + ay * best_grad.y + az * best_grad.z;
+  return best;
+}
+
+float rmEvaluateRange(uint base, uint count, vec3 x, out vec3 grad) {
+  grad = vec3(0.0);
+  if (count == 0u) return uintBitsToFloat(0x7F800000u);
+  float F = 0.0;
+  bool first = true;
+  uint i = 0u;
+  do {
+    uint e = base + i;
+    uint halves;
+    vec4 mirror;
+    float k;
+    bool negative;
+    if (kAffine != 0u) {
+      halves = affine_elements[e].mirrored != 0u ? 2u : 1u;
+      mirror = affine_elements[e].mirror;
+      k = affine_elements[e].origin.w;
+      negative = affine_elements[e].negative != 0u;
+    } else {
+      halves = implicit_elements[e].mirrored != 0u ? 2u : 1u;
+      mirror = implicit_elements[e].mirror;
+      k = implicit_elements[e].origin.w;
+      negative = implicit_elements[e].negative != 0u;
+    }
+    uint half_index = 0u;
+    do {
+      vec3 n = mirror.xyz;
+      vec3 px = half_index == 0u ? x : x - 2.0 * (dot(n, x) - mirror.w) * n;
+      vec3 g;
+      float v = kAffine != 0u ? rmSubvolumeAffine(e, px, g) : rmSubvolume(e, px, g);
+      if (half_index != 0u) g = g - 2.0 * dot(n, g) * n;
+      if (first) {
+        F = v;
+        grad = g;
+        first = false;
+      } else {
+        float w;
+        float sm = implicitSmoothMin(negative ? -F : F, v, k, w);
+        F = negative ? -sm : sm;
+        grad = negative ? w * grad - (1.0 - w) * g : w * grad + (1.0 - w) * g;
+      }
+      ++half_index;
+    } while (half_index < halves);
+    ++i;
+  } while (i < count);
+  return F;
+}
 
 #define kInf uintBitsToFloat(0x7F800000u)
 
@@ -65,16 +288,137 @@ void startShadowOrLater(inout RaymarchState s, bool after_shadow) {
   s.phase = kRaymarchPhaseLight;
 }
 
+bool rmTraversalPhase(uint phase) {
+  return phase == kRaymarchPhasePrimary || phase == kRaymarchPhaseShadow ||
+         phase == kRaymarchPhaseAo;
+}
+
+// One step of a stackless BVH traversal (the twin's first branch of marchPixel): the primary ray
+// over [0, best_t], the shadow ray from just above the hit, or the boxes within the AO sample's
+// current distance.
+// `primary_only`: the caller knows the phase is kRaymarchPhasePrimary (the walk), so the shadow
+// and AO code folds away.
+void rmTraverse(inout RaymarchState s, vec3 o, vec3 d, vec3 inv_d, float eps, vec3 inv_l,
+                bool primary_only) {
+  uint phase = primary_only ? kRaymarchPhasePrimary : s.phase;
+  float ao_count = float(kRaymarchAoSamples);
+  bool primary = phase == kRaymarchPhasePrimary;
+  bool shadow = phase == kRaymarchPhaseShadow;
+  vec3 hit_n = s.normal_depth.xyz;
+  vec3 hit_p = o + s.normal_depth.w * d;
+  vec3 so = hit_p + (10.0 * eps) * hit_n;
+  float ao_h = 0.0;
+  vec3 q = vec3(0.0);
+  if (phase == kRaymarchPhaseAo) {
+    ao_h = instances[s.instance].scales.z * (float(s.steps) + 1.0) / ao_count;
+    if (!(s.dmin <= ao_h)) s.dmin = ao_h;
+    q = hit_p + ao_h * hit_n;
+  }
+  if (s.node >= pc.node_count) {
+    if (primary) {
+      if (s.instance == kNoIndex) {
+        s.phase = kRaymarchPhaseDone;
+      } else {
+        s.phase = kRaymarchPhaseRefine;
+      }
+    } else if (shadow) {
+      startShadowOrLater(s, true);
+    } else {
+      s.occlusion += clamp((ao_h - s.dmin) / ao_h, 0.0, 1.0);
+      s.steps += 1u;
+      s.node = 0u;
+      s.slot = 0u;
+      s.dmin = kInf;
+      if (s.steps >= kRaymarchAoSamples) s.phase = kRaymarchPhaseLight;
+    }
+    return;
+  }
+  uint node_first = nodes[s.node].first;
+  uint node_count = nodes[s.node].count;
+  uint node_skip = nodes[s.node].skip;
+  if (s.slot != 0u && s.slot - 1u >= node_count) {
+    s.node = node_skip;
+    s.slot = 0u;
+    return;
+  }
+  // The node's box, or its instance's (stored after the nodes, raymarch.h).
+  uint box = s.slot == 0u ? s.node : pc.node_count + node_first + s.slot - 1u;
+  vec3 bmin = nodes[box].bounds_min.xyz;
+  vec3 bmax = nodes[box].bounds_max.xyz;
+  float t0 = 0.0;
+  float t1 = 0.0;
+  bool pass;
+  if (primary) {
+    pass = rayBox(o, inv_d, bmin, bmax, 0.0, s.best_t, t0, t1);
+  } else if (shadow) {
+    pass = rayBox(so, inv_l, bmin, bmax, 0.0, kInf, t0, t1);
+  } else {
+    pass = boxDistance(q, bmin, bmax) < s.dmin;
+  }
+  if (s.slot == 0u) {
+    if (!pass) {
+      s.node = node_skip;
+    } else if (node_count == 0u) {
+      s.node += 1u;
+    } else {
+      s.slot = 1u;
+    }
+    return;
+  }
+  uint candidate = node_first + s.slot - 1u;
+  s.slot += 1u;
+  if (pass) {
+    s.current = candidate;
+    s.t = t0;
+    s.t_end = t1;
+    s.t_prev = t0;
+    if (primary || shadow) s.steps = 0u;
+    s.phase = primary ? kRaymarchPhasePrimaryMarch
+                      : (shadow ? kRaymarchPhaseShadowMarch : kRaymarchPhaseAoEval);
+  }
+}
+
+// The lighting formula (phase kRaymarchPhaseLight).
+void rmLight(inout RaymarchState s, vec3 l, vec3 d) {
+  float ao_count = float(kRaymarchAoSamples);
+  vec3 n = s.normal_depth.xyz;
+  float ao = (pc.flags & kRaymarchFlagAo) != 0u ? 1.0 - s.occlusion / ao_count : 1.0;
+  float hemisphere = 0.5 * (1.0 + dot(n, pc.sky_up.xyz));
+  float ambient = pc.ground_ambient + (pc.sky_up.w - pc.ground_ambient) * hemisphere;
+  float key = pc.light.w * max(0.0, dot(n, l)) * s.shadow;
+  s.light = clamp(key + ao * ambient, 0.0, 1.0);
+  if (dot(n, d) > 0.0) s.normal_depth.xyz = -n;  // the output normal faces the camera
+  s.instance = instances[s.instance].index;
+  s.phase = kRaymarchPhaseDone;
+}
+
 void main() {
   uint width = uint(pc.right.w);
-  uint x = gl_GlobalInvocationID.x;
-  uint row = gl_GlobalInvocationID.y;
-  if (x >= width || row >= pc.band_rows) return;
+  uint x;
+  uint row;
+  uint entry = 0u;
+  if (kWalk != 0u) {
+    uint local = gl_LocalInvocationIndex;
+    uint block = local >> 3u;
+    uint lane = local & 7u;
+    x = gl_WorkGroupID.x * kRaymarchGroupSize + (block & 1u) * 4u + (lane & 3u);
+    row = gl_WorkGroupID.y * kRaymarchGroupSize + (block >> 1u) * 2u + (lane >> 2u);
+    if (x >= width || row >= pc.band_rows) return;
+  } else {
+    entry = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) *
+                     (kRaymarchGroupSize * kRaymarchGroupSize) +
+                 gl_LocalInvocationIndex;
+    if (entry >= counters[kRaymarchListCount]) return;
+    uint pixel = pixel_list[entry];
+    if (pixel == kNoIndex) return;
+    x = pixel % width;
+    row = pixel / width;
+  }
   uint y = pc.row_offset + row;
   uint index = row * width + x;
 
   RaymarchState s;
-  if ((pc.flags & kRaymarchFlagInit) != 0u) {
+  if (kWalk != 0u) {
     s.normal_depth = vec4(0.0, 0.0, 0.0, kInf);
     s.light = 0.0;
     s.instance = kNoIndex;
@@ -94,10 +438,7 @@ void main() {
     s.dmin = 0.0;
   } else {
     s = states[index];
-  }
-  if (s.phase == kRaymarchPhaseDone) {
-    if ((pc.flags & kRaymarchFlagInit) != 0u) states[index] = s;
-    return;
+    if (s.phase == kRaymarchPhaseDone) return;
   }
 
   float width_f = pc.right.w;
@@ -114,222 +455,200 @@ void main() {
   float ao_count = float(kRaymarchAoSamples);
   uint budget = min(pc.loop_budget, kRaymarchMaxLoopBudget);
 
+  if (kWalk != 0u) {
+    // The walk: the primary ray's BVH traversal up to its first candidate (or the miss), in one
+    // loop whose passes stay within the budget; every pixel not done joins the list.
+    uint cap = budget > kRaymarchStepOverhead ? budget - kRaymarchStepOverhead : 0u;
+    for (uint k = 0u; k < cap; ++k) {
+      if (!rmTraversalPhase(s.phase)) break;
+      rmTraverse(s, o, d, inv_d, eps, inv_l, true);
+    }
+    // A pixel done here missed every box: the host knows its outputs. The others join the list,
+    // each subgroup's in one run of gl_SubgroupSize entries of its own (the rest stay kNoIndex):
+    // a subgroup of the march then holds the same pixels whatever order the subgroups of the walk
+    // ran in, so the march's splits, and with them its results, are deterministic.
+    bool listed = s.phase != kRaymarchPhaseDone;
+    if (listed) states[index] = s;
+    uvec4 ballot = subgroupBallot(listed);
+    uint first_entry = 0u;
+    if (subgroupElect() && subgroupBallotBitCount(ballot) > 0u) {
+      first_entry = atomicAdd(counters[kRaymarchListCount], gl_SubgroupSize);
+    }
+    first_entry = subgroupMax(first_entry);
+    if (listed) pixel_list[first_entry + subgroupBallotExclusiveBitCount(ballot)] = index;
+    return;
+  }
+
+  // Loop passes the whole subgroup (one SIMD vector on lavapipe, where the iteration limit counts
+  // the vector's loop back-edges) has spent: every lane computes the same value from subgroup
+  // operations over the lanes still in the loop, so all of them stop together. Each pass of the
+  // main loop walks the BVH in an inner loop (cheap passes: no evaluation code) until the lane
+  // reaches a phase that evaluates, then takes one evaluation step, so lanes that traverse and
+  // lanes that evaluate share the costly evaluation passes.
   uint used = 0u;
+  bool progressed = false;
   // The guard bounds the loop by the budget even if the accounting were wrong.
   for (uint guard = 0u; guard < kRaymarchMaxLoopBudget; ++guard) {
     if (s.phase == kRaymarchPhaseDone) break;
-    if (used + 1u > budget) break;
-    used += 1u;
+    uint reserve = used + 2u * kRaymarchStepOverhead;
+    uint cap = reserve < budget ? budget - reserve : 0u;
+    if (cap == 0u) break;
+    uint walked = 0u;
+    for (uint k = 0u; k < cap; ++k) {
+      if (!rmTraversalPhase(s.phase)) break;
+      rmTraverse(s, o, d, inv_d, eps, inv_l, false);
+      walked += 1u;
+    }
+    // The inner loop ran the longest walk plus its exit pass.
+    uint walk_passes = subgroupMax(walked) + 1u;
+    used += walk_passes;
+    if (walk_passes > 1u) progressed = true;
     uint phase = s.phase;
-    if (phase == kRaymarchPhasePrimary || phase == kRaymarchPhaseShadow ||
-        phase == kRaymarchPhaseAo) {
-      bool primary = phase == kRaymarchPhasePrimary;
-      bool shadow = phase == kRaymarchPhaseShadow;
-      vec3 hit_n = s.normal_depth.xyz;
-      vec3 hit_p = o + s.normal_depth.w * d;
-      vec3 so = hit_p + (10.0 * eps) * hit_n;
-      float ao_h = 0.0;
-      vec3 q = vec3(0.0);
-      if (phase == kRaymarchPhaseAo) {
-        ao_h = instances[s.instance].scales.z * (float(s.steps) + 1.0) / ao_count;
-        if (!(s.dmin <= ao_h)) s.dmin = ao_h;
-        q = hit_p + ao_h * hit_n;
-      }
-      if (s.node >= pc.node_count) {
-        if (primary) {
-          if (s.instance == kNoIndex) {
-            s.phase = kRaymarchPhaseDone;
-          } else {
-            s.phase = kRaymarchPhaseRefine;
-          }
-        } else if (shadow) {
-          startShadowOrLater(s, true);
-        } else {
-          s.occlusion += clamp((ao_h - s.dmin) / ao_h, 0.0, 1.0);
-          s.steps += 1u;
-          s.node = 0u;
-          s.slot = 0u;
-          s.dmin = kInf;
-          if (s.steps >= kRaymarchAoSamples) s.phase = kRaymarchPhaseLight;
-        }
-        continue;
-      }
-      uint node_first = nodes[s.node].first;
-      uint node_count = nodes[s.node].count;
-      vec3 bmin, bmax;
-      if (s.slot == 0u) {
-        bmin = nodes[s.node].bounds_min.xyz;
-        bmax = nodes[s.node].bounds_max.xyz;
-      } else {
-        uint k = s.slot - 1u;
-        if (k >= node_count) {
-          s.node = nodes[s.node].skip;
-          s.slot = 0u;
-          continue;
-        }
-        bmin = instances[node_first + k].bounds_min.xyz;
-        bmax = instances[node_first + k].bounds_max.xyz;
-      }
-      float t0 = 0.0;
-      float t1 = 0.0;
-      bool pass;
-      if (primary) {
-        pass = rayBox(o, inv_d, bmin, bmax, 0.0, s.best_t, t0, t1);
-      } else if (shadow) {
-        pass = rayBox(so, inv_l, bmin, bmax, 0.0, kInf, t0, t1);
-      } else {
-        pass = boxDistance(q, bmin, bmax) < s.dmin;
-      }
-      if (s.slot == 0u) {
-        if (!pass) {
-          s.node = nodes[s.node].skip;
-        } else if (node_count == 0u) {
-          s.node += 1u;
-        } else {
-          s.slot = 1u;
-        }
-        continue;
-      }
-      uint candidate = node_first + s.slot - 1u;
-      s.slot += 1u;
-      if (pass) {
-        s.current = candidate;
-        s.t = t0;
-        s.t_end = t1;
-        s.t_prev = t0;
-        if (primary || shadow) s.steps = 0u;
-        s.phase = primary ? kRaymarchPhasePrimaryMarch
-                          : (shadow ? kRaymarchPhaseShadowMarch : kRaymarchPhaseAoEval);
-      }
-      continue;
-    }
-    if (phase == kRaymarchPhaseLight) {
-      vec3 n = s.normal_depth.xyz;
-      float ao = (pc.flags & kRaymarchFlagAo) != 0u ? 1.0 - s.occlusion / ao_count : 1.0;
-      float hemisphere = 0.5 * (1.0 + dot(n, pc.sky_up.xyz));
-      float ambient = pc.ground_ambient + (pc.sky_up.w - pc.ground_ambient) * hemisphere;
-      float key = pc.light.w * max(0.0, dot(n, l)) * s.shadow;
-      s.light = clamp(key + ao * ambient, 0.0, 1.0);
-      s.instance = instances[s.instance].index;
-      s.phase = kRaymarchPhaseDone;
-      continue;
-    }
+    bool evaluates = !rmTraversalPhase(phase) && phase != kRaymarchPhaseLight &&
+                     phase != kRaymarchPhaseDone;
     uint which = (phase == kRaymarchPhasePrimaryMarch || phase == kRaymarchPhaseShadowMarch ||
                   phase == kRaymarchPhaseAoEval)
                      ? s.current
                      : s.instance;
-    uint cost = instances[which].cost;
-    if (used + cost > budget) break;
-    used += cost;
-    vec3 point;
-    if (phase == kRaymarchPhasePrimaryMarch) {
-      point = o + s.t * d;
-    } else if (phase == kRaymarchPhaseRefine) {
-      point = o + s.best_t * d;
-    } else if (phase == kRaymarchPhaseRefineAhead) {
-      point = o + (s.t + max(s.t_end, eps)) * d;
-    } else if (phase == kRaymarchPhaseBisect) {
-      point = o + (0.5 * (s.t_prev + s.t)) * d;
-    } else if (phase == kRaymarchPhaseNormal) {
-      point = o + s.t * d;
-    } else if (phase == kRaymarchPhaseShadowMarch) {
-      point = o + s.normal_depth.w * d + (10.0 * eps) * s.normal_depth.xyz + s.t * l;
-    } else {
-      float h = instances[s.instance].scales.z * (float(s.steps) + 1.0) / ao_count;
-      point = o + s.normal_depth.w * d + h * s.normal_depth.xyz;
+    uint cost = evaluates ? instances[which].cost : 0u;
+    uint geometry = evaluates ? instances[which].element_offset : kNoIndex;
+    // Lanes evaluating one geometry run its loops in lockstep (cost passes for all); different
+    // geometries at most add up.
+    uint geometry_min = subgroupMin(geometry);
+    uint geometry_max = subgroupMax(evaluates ? geometry : 0u);
+    uint step = kRaymarchStepOverhead +
+                (geometry_min == geometry_max || geometry_min == kNoIndex ? subgroupMax(cost)
+                                                                          : subgroupAdd(cost));
+    bool wait = false;
+    if (used + step > budget) {
+      if (progressed) break;
+      // No progress yet in this dispatch: only the lanes of the lowest geometry evaluate now (the
+      // host checked that one evaluation fits), the others wait for the next pass.
+      wait = evaluates && geometry != geometry_min;
+      step = kRaymarchStepOverhead + subgroupMax(wait ? 0u : cost);
     }
-    vec4 m0 = instances[which].m0;
-    vec4 m1 = instances[which].m1;
-    vec4 m2 = instances[which].m2;
-    vec4 scales = instances[which].scales;
-    vec3 frame = vec3(dot(m0.xyz, point) + m0.w, dot(m1.xyz, point) + m1.w,
-                      dot(m2.xyz, point) + m2.w);
-    vec3 g;
-    float F = implicitEvaluateRange(instances[which].element_offset,
-                                    instances[which].element_count, frame, g);
-    float dist = F * scales.y;
-    if (phase == kRaymarchPhasePrimaryMarch) {
-      if (dist <= eps) {
-        s.best_t = s.t;
-        s.best_prev = s.t_prev;
-        s.instance = s.current;
-        s.phase = kRaymarchPhasePrimary;
+    used += step;
+    if (step > kRaymarchStepOverhead) progressed = true;
+    if (evaluates && !wait) {
+      vec3 point;
+      if (phase == kRaymarchPhasePrimaryMarch) {
+        point = o + s.t * d;
+      } else if (phase == kRaymarchPhaseRefine) {
+        point = o + s.best_t * d;
+      } else if (phase == kRaymarchPhaseRefineAhead) {
+        point = o + (s.t + max(s.t_end, eps)) * d;
+      } else if (phase == kRaymarchPhaseBisect) {
+        point = o + (0.5 * (s.t_prev + s.t)) * d;
+      } else if (phase == kRaymarchPhaseNormal) {
+        point = o + s.t * d;
+      } else if (phase == kRaymarchPhaseShadowMarch) {
+        point = o + s.normal_depth.w * d + (10.0 * eps) * s.normal_depth.xyz + s.t * l;
       } else {
-        s.t_prev = s.t;
-        s.t += dist;
-        s.steps += 1u;
-        if (s.t > s.t_end || s.steps >= pc.max_steps) s.phase = kRaymarchPhasePrimary;
+        float h = instances[s.instance].scales.z * (float(s.steps) + 1.0) / ao_count;
+        point = o + s.normal_depth.w * d + h * s.normal_depth.xyz;
       }
-    } else if (phase == kRaymarchPhaseRefine) {
-      if (F <= 0.0) {
-        if (s.best_prev < s.best_t) {
-          s.t_prev = s.best_prev;
+      vec4 m0 = instances[which].m0;
+      vec4 m1 = instances[which].m1;
+      vec4 m2 = instances[which].m2;
+      vec4 scales = instances[which].scales;
+      vec3 frame = vec3(dot(m0.xyz, point) + m0.w, dot(m1.xyz, point) + m1.w,
+                        dot(m2.xyz, point) + m2.w);
+      vec3 g;
+      float F = rmEvaluateRange(instances[which].element_offset,
+                                      instances[which].element_count, frame, g);
+      float dist = F * scales.y;
+      if (phase == kRaymarchPhasePrimaryMarch) {
+        if (dist <= eps) {
+          s.best_t = s.t;
+          s.best_prev = s.t_prev;
+          s.instance = s.current;
+          s.phase = kRaymarchPhasePrimary;
+        } else {
+          s.t_prev = s.t;
+          s.t += dist;
+          s.steps += 1u;
+          if (s.t > s.t_end || s.steps >= pc.max_steps) s.phase = kRaymarchPhasePrimary;
+        }
+      } else if (phase == kRaymarchPhaseRefine) {
+        if (F <= 0.0) {
+          if (s.best_prev < s.best_t) {
+            s.t_prev = s.best_prev;
+            s.t = s.best_t;
+            s.steps = 0u;
+            s.phase = kRaymarchPhaseBisect;
+          } else {
+            s.t = s.best_t;
+            s.phase = kRaymarchPhaseNormal;
+          }
+        } else {
           s.t = s.best_t;
+          s.t_end = dist;
+          s.steps = 0u;
+          s.phase = kRaymarchPhaseRefineAhead;
+        }
+      } else if (phase == kRaymarchPhaseRefineAhead) {
+        float next = s.t + max(s.t_end, eps);
+        if (F <= 0.0) {
+          s.t_prev = s.t;
+          s.t = next;
           s.steps = 0u;
           s.phase = kRaymarchPhaseBisect;
         } else {
-          s.t = s.best_t;
+          s.t = next;
+          s.t_end = dist;
+          s.steps += 1u;
+          if (s.steps >= kRaymarchRefineSteps) {
+            s.t = s.best_t;
+            s.phase = kRaymarchPhaseNormal;
+          }
+        }
+      } else if (phase == kRaymarchPhaseBisect) {
+        float m = 0.5 * (s.t_prev + s.t);
+        if (F <= 0.0) {
+          s.t = m;
+        } else {
+          s.t_prev = m;
+        }
+        s.steps += 1u;
+        if (s.steps >= kRaymarchBisectionSteps) {
+          s.t = 0.5 * (s.t_prev + s.t);
           s.phase = kRaymarchPhaseNormal;
         }
-      } else {
-        s.t = s.best_t;
-        s.t_end = dist;
-        s.steps = 0u;
-        s.phase = kRaymarchPhaseRefineAhead;
-      }
-    } else if (phase == kRaymarchPhaseRefineAhead) {
-      float next = s.t + max(s.t_end, eps);
-      if (F <= 0.0) {
-        s.t_prev = s.t;
-        s.t = next;
-        s.steps = 0u;
-        s.phase = kRaymarchPhaseBisect;
-      } else {
-        s.t = next;
-        s.t_end = dist;
-        s.steps += 1u;
-        if (s.steps >= kRaymarchRefineSteps) {
-          s.t = s.best_t;
-          s.phase = kRaymarchPhaseNormal;
+      } else if (phase == kRaymarchPhaseNormal) {
+        vec3 n = g.x * m0.xyz + g.y * m1.xyz + g.z * m2.xyz;
+        float len = length(n);
+        // The outward normal for shadows, AO and light; rmLight turns the output to the camera.
+        n = len > 0.0 ? n / len : -d;
+        s.normal_depth = vec4(n, s.t);
+        startShadowOrLater(s, false);
+      } else if (phase == kRaymarchPhaseShadowMarch) {
+        s.shadow = min(s.shadow, pc.forward.w * dist / max(s.t, eps));
+        if (dist <= eps || s.shadow <= 0.0) {
+          s.shadow = 0.0;
+          startShadowOrLater(s, true);
+        } else {
+          s.t += dist;
+          s.steps += 1u;
+          if (s.t > s.t_end || s.steps >= pc.max_steps) s.phase = kRaymarchPhaseShadow;
         }
-      }
-    } else if (phase == kRaymarchPhaseBisect) {
-      float m = 0.5 * (s.t_prev + s.t);
-      if (F <= 0.0) {
-        s.t = m;
       } else {
-        s.t_prev = m;
+        vec3 gw = g.x * m0.xyz + g.y * m1.xyz + g.z * m2.xyz;
+        float glen = length(gw) * scales.x;
+        float ad = glen > 0.0 ? F * scales.x / glen : dist;
+        s.dmin = min(s.dmin, ad);
+        s.phase = kRaymarchPhaseAo;
       }
-      s.steps += 1u;
-      if (s.steps >= kRaymarchBisectionSteps) {
-        s.t = 0.5 * (s.t_prev + s.t);
-        s.phase = kRaymarchPhaseNormal;
-      }
-    } else if (phase == kRaymarchPhaseNormal) {
-      vec3 n = g.x * m0.xyz + g.y * m1.xyz + g.z * m2.xyz;
-      float len = length(n);
-      n = len > 0.0 ? n / len : -d;
-      if (dot(n, d) > 0.0) n = -n;
-      s.normal_depth = vec4(n, s.t);
-      startShadowOrLater(s, false);
-    } else if (phase == kRaymarchPhaseShadowMarch) {
-      s.shadow = min(s.shadow, pc.forward.w * dist / max(s.t, eps));
-      if (dist <= eps || s.shadow <= 0.0) {
-        s.shadow = 0.0;
-        startShadowOrLater(s, true);
-      } else {
-        s.t += dist;
-        s.steps += 1u;
-        if (s.t > s.t_end || s.steps >= pc.max_steps) s.phase = kRaymarchPhaseShadow;
-      }
-    } else {
-      vec3 gw = g.x * m0.xyz + g.y * m1.xyz + g.z * m2.xyz;
-      float glen = length(gw) * scales.x;
-      float ad = glen > 0.0 ? F * scales.x / glen : dist;
-      s.dmin = min(s.dmin, ad);
-      s.phase = kRaymarchPhaseAo;
     }
+    if (s.phase == kRaymarchPhaseLight) rmLight(s, l, d);
   }
-  states[index] = s;
-  if (s.phase != kRaymarchPhaseDone) atomicAdd(counters[pc.counter], 1u);
+  if (s.phase == kRaymarchPhaseDone) {
+    // The outputs go to the entry's result; the state keeps only its phase.
+    results[entry].normal_depth = s.normal_depth;
+    results[entry].light = s.light;
+    results[entry].instance = s.instance;
+    states[index].phase = kRaymarchPhaseDone;
+  } else {
+    states[index] = s;
+    atomicAdd(counters[pc.counter], 1u);
+  }
 }

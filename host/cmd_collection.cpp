@@ -69,7 +69,7 @@ std::filesystem::path defaultDataDir() {
 
 // The models named by the inputs, with their placements (empty: grid). Errors name the input.
 Result<std::vector<coabstraction::CollectionInput>> expandInputs(
-    const std::vector<std::string>& inputs) {
+    const std::vector<std::string>& inputs, std::vector<implicit::SceneView>* views) {
   std::vector<coabstraction::CollectionInput> out;
   for (const std::string& input : inputs) {
     const std::filesystem::path path(input);
@@ -80,11 +80,13 @@ Result<std::vector<coabstraction::CollectionInput>> expandInputs(
       for (const std::filesystem::path& f : *files)
         out.push_back({f, {}});
     } else if (lowerExtension(path) == "json") {
-      Result<std::vector<coabstraction::CollectionInput>> placed =
-          coabstraction::readPlacement(path, defaultDataDir());
+      Result<coabstraction::PlacementFile> placed =
+          coabstraction::readPlacementFile(path, defaultDataDir());
       if (!placed.ok()) return placed.error();
-      for (coabstraction::CollectionInput& in : *placed)
+      for (coabstraction::CollectionInput& in : placed->models)
         out.push_back(std::move(in));
+      for (implicit::SceneView& v : placed->views)
+        views->push_back(std::move(v));
     } else {
       out.push_back({path, {}});
     }
@@ -219,7 +221,8 @@ int runCollection(const CollectionCliOptions& o) {
     if (o.cache.empty() && !userCacheDir().empty()) options.cache_dir = userCacheDir() / "spectra";
   }
 
-  Result<std::vector<CollectionInput>> inputs = expandInputs(o.inputs);
+  std::vector<implicit::SceneView> views;  // of the placement files, in order
+  Result<std::vector<CollectionInput>> inputs = expandInputs(o.inputs, &views);
   if (!inputs.ok()) {
     std::fprintf(stderr, "coabstract: %s\n", inputs.error().message.c_str());
     return kExitBadInput;
@@ -275,7 +278,7 @@ int runCollection(const CollectionCliOptions& o) {
   for (const LoadedModel& m : *loaded)
     data.push_back(m.data);
   const auto coabstract_start = std::chrono::steady_clock::now();
-  Result<CollectionResult> result = coabstract(data, placements, options);
+  Result<CollectionResult> result = coabstract(data, placements, options, views);
   const double coabstract_seconds = secondsSince(coabstract_start);
   if (!result.ok()) {
     std::fprintf(stderr, "coabstract: collection: %s\n", result.error().message.c_str());

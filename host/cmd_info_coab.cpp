@@ -13,7 +13,7 @@
 //    "level_info": [{"level", "elements", "subvolumes", "positive", "negative", "lipschitz",
 //                    "volume", "normalized_volume"}]}
 //   {"file", "kind": "scene", "encoding", "version", "bytes", "spectra": [{"source", "levels"}],
-//    "instances": [{"spectrum", "level"}]}
+//    "instances": [{"spectrum", "level"}], "views": [names]} (version 2 when the scene has views)
 // Returns 0, or 1 when the file cannot be read or is invalid (the message names it).
 #include <algorithm>
 #include <cmath>
@@ -154,12 +154,13 @@ int sceneInfo(const std::string& path, const std::string& bytes, bool json) {
     return kExitBadInput;
   }
   const bool binary = detectEncoding(bytes) == Encoding::kBinary;
+  const unsigned version = s->views.empty() ? kFormatVersion : kSceneViewsVersion;
   if (json) {
     nlohmann::json j;
     j["file"] = path;
     j["kind"] = "scene";
     j["encoding"] = binary ? "binary" : "json";
-    j["version"] = kFormatVersion;
+    j["version"] = version;
     j["bytes"] = bytes.size();
     j["spectra"] = nlohmann::json::array();
     for (const Spectrum& sp : s->spectra) {
@@ -169,12 +170,21 @@ int sceneInfo(const std::string& path, const std::string& bytes, bool json) {
     for (const SceneInstance& in : s->instances) {
       j["instances"].push_back({{"spectrum", in.spectrum}, {"level", in.level}});
     }
+    j["views"] = nlohmann::json::array();
+    for (const SceneView& v : s->views)
+      j["views"].push_back(v.name);
     std::cout << j.dump() << "\n";
     return kExitOk;
   }
   std::printf("%s: scene (%s, version %u), %zu bytes, %zu spectra, %zu instances\n", path.c_str(),
-              binary ? "binary" : "json", static_cast<unsigned>(kFormatVersion), bytes.size(),
-              s->spectra.size(), s->instances.size());
+              binary ? "binary" : "json", version, bytes.size(), s->spectra.size(),
+              s->instances.size());
+  if (!s->views.empty()) {
+    std::string names;
+    for (const SceneView& v : s->views)
+      names += (names.empty() ? "" : ", ") + v.name;
+    std::printf("  views: %s\n", names.c_str());
+  }
   for (std::size_t i = 0; i < s->spectra.size(); ++i) {
     std::printf("  spectrum %zu: %d levels%s%s\n", i, s->spectra[i].levelCount(),
                 s->spectra[i].source.empty() ? "" : ", source ", s->spectra[i].source.c_str());

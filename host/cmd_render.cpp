@@ -1,14 +1,16 @@
 // `coabstract render SCENE -o OUT.png [--width W] [--height H] [--style shaded|pen]
 //      [--backend auto|gpu|cpu|march-cpu] [--level K|chosen|first|last] [--resolution N]
-//      [--threads T] [--json]`
+//      [--view NAME|auto] [--threads T] [--json]`
 // renders a scene (.coabscene or its .json form: every instance at its level) or one spectrum
 // (.coab or its .json form: one instance at the identity) to a PNG image (DESIGN.md section 8).
 //
 // Levels count from 1 (the most abstract): chosen (scenes only, their default) is the level the
 // co-abstraction chose for each instance; first, last (the spectrum default) or K that level of
 // every model, K clamped to each model's last level in a scene (a spectrum must have level K).
-// The camera frames the scene's bounds (render::frameBounds: from the front-right and above,
-// 40 degrees vertical field of view). Backends:
+// The camera: --view NAME is the scene's named view NAME (implicit::SceneView: its eye, target,
+// up and field of view); --view auto frames the scene's bounds (render::frameBounds: from the
+// front-right and above, 40 degrees vertical field of view). The default is the scene's first
+// view when it has views, else auto; a spectrum has no views, only auto. Backends:
 //   gpu        the Vulkan compute ray marcher (render/gpu_raymarch.h) on
 //   coab::gpu::defaultContext()
 //              (COAB_VULKAN_DEVICE picks the device);
@@ -22,11 +24,12 @@
 // Output: one line "render: OUT.png: W x H, STYLE, BACKEND (DEVICE), N instances, T ms"; with
 // --json instead one JSON object (the last line) with width, height, backend, device, ms (the
 // whole render: scene preparation, tessellation where there is one, rendering and shading; not
-// reading or writing files), prepare_ms, render_ms, instances, style, output, level, and for cpu
-// resolution, tessellate_ms, build_ms and triangles.
+// reading or writing files), prepare_ms, render_ms, instances, style, output, level, view (the
+// view's name, or "auto"), and for cpu resolution, tessellate_ms, build_ms and triangles.
 // Exit codes: 0 ok; 1 the input cannot be read or rendered, or the image cannot be written;
 // 2 usage (an unknown style, backend or level word, sizes out of range, a level the spectrum
-// does not have, chosen for a spectrum, --backend gpu without a usable device).
+// does not have, chosen for a spectrum, --view naming a view the input does not have (the
+// message lists the input's views), --backend gpu without a usable device).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -49,7 +52,9 @@
 #include "coab/render/reference_renderer.h"
 #include "coab/render/render_scene.h"
 #include "coab/render/shading.h"
+#include "coab/render/viewer_controls.h"
 #include "commands.h"
+#include "scene_input.h"
 
 namespace coab::host {
 
@@ -63,6 +68,7 @@ struct RenderCliOptions {
   std::string style = "shaded";
   std::string backend = "auto";
   std::string level;  // default: chosen for a scene, last for a spectrum
+  std::string view;   // default: the scene's first view, else auto
   int resolution = render::kDefaultReferenceResolution;
   int threads = 0;
   bool json = false;
@@ -70,16 +76,6 @@ struct RenderCliOptions {
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// The level choice a level word (parseLevelWord) names.
-std::optional<render::LevelChoice> parseLevel(const std::string& word) {
-  const std::optional<int> level = parseLevelWord(word);
-  if (!level) return std::nullopt;
-  if (*level == kLevelChosen) return render::LevelChoice{true, 0};
-  if (*level == kLevelFirst) return render::LevelChoice{false, 0};
-  if (*level == kLevelLast) return render::LevelChoice{false, -1};
-  return render::LevelChoice{false, *level};
 }
 
 int usage(const std::string& message) {
@@ -116,36 +112,19 @@ int runRender(const RenderCliOptions& o) {
   }
   if (o.threads < 0 || o.threads > 256) return usage("--threads must be 0..256");
 
-  Result<std::string> bytes = readFile(o.input, implicit::kMaxImplicitFileBytes);
-  if (!bytes.ok()) {
-    std::fprintf(stderr, "coabstract: %s\n", bytes.error().message.c_str());
+  Result<SceneInput> in = readSceneInput(o.input);
+  if (!in.ok()) {
+    std::fprintf(stderr, "coabstract: %s\n", in.error().message.c_str());
     return kExitBadInput;
   }
-  const std::uint16_t kind = implicit::detectKind(*bytes);
-  const bool is_scene = kind == implicit::kKindScene;
-  const std::string level_text = o.level.empty() ? (is_scene ? "chosen" : "last") : o.level;
-  std::optional<render::LevelChoice> levels = parseLevel(level_text);
-  if (!levels || (!is_scene && levels->chosen)) {
-    return usage("--level \"" + level_text + "\" (a number from 1, first, last" +
-                 (is_scene ? ", or chosen)" : "; chosen applies to scenes)"));
-  }
-  implicit::Scene scene;
-  if (is_scene) {
-    Result<implicit::Scene> s = implicit::decodeScene(*bytes);
-    if (!s.ok()) return badInput(o.input, s.error().message);
-    scene = std::move(s).value();
-  } else {
-    Result<implicit::Spectrum> s = implicit::decodeSpectrum(*bytes);
-    if (!s.ok()) return badInput(o.input, s.error().message);
-    if (levels->level > s->levelCount()) {
-      return usage("level " + std::to_string(levels->level) + " does not exist (" + o.input +
-                   " has " + std::to_string(s->levelCount()) + " levels)");
-    }
-    implicit::SceneInstance instance;
-    instance.level = s->levelCount();
-    scene.spectra.push_back(std::move(s).value());
-    scene.instances.push_back(instance);
-  }
+  const std::string level_text = o.level.empty() ? defaultLevelWord(*in) : o.level;
+  Result<render::LevelChoice> levels = levelChoiceOf(*in, level_text);
+  if (!levels.ok()) return usage(levels.error().message);
+  // The camera's view: a named one, or auto (framing the bounds, once they are known).
+  Result<const implicit::SceneView*> named_view = viewOf(*in, o.view);
+  if (!named_view.ok()) return usage(named_view.error().message);
+  const implicit::Scene& scene = in->scene;
+  const std::string view_name = *named_view ? (*named_view)->name : "auto";
 
   // The backend; auto picks the GPU when there is one.
   std::string backend = o.backend;
@@ -169,7 +148,8 @@ int runRender(const RenderCliOptions& o) {
   Result<render::RenderScene> rs = render::buildRenderScene(scene, *levels);
   if (!rs.ok()) return badInput(o.input, rs.error().message);
   const render::Camera camera =
-      render::frameBounds(rs->bounds, static_cast<double>(o.width) / o.height);
+      *named_view ? render::cameraOfView(**named_view)
+                  : render::frameBounds(rs->bounds, static_cast<double>(o.width) / o.height);
 
   nlohmann::json extra = nlohmann::json::object();
   std::string device;
@@ -222,7 +202,7 @@ int runRender(const RenderCliOptions& o) {
     }
   }
   const auto t2 = std::chrono::steady_clock::now();
-  Result<render::Image> image = render::composeImage(*buffers, style);
+  Result<render::Image> image = render::composeImage(*buffers, style, {}, &camera);
   if (!image.ok()) return badInput(o.input, image.error().message);
   render_ms += msSince(t2);
   const double total_ms = msSince(t0);
@@ -244,6 +224,7 @@ int runRender(const RenderCliOptions& o) {
     j["style"] = o.style;
     j["output"] = o.output;
     j["level"] = level_text;
+    j["view"] = view_name;
     for (auto it = extra.begin(); it != extra.end(); ++it)
       j[it.key()] = it.value();
     std::cout << j.dump() << "\n";
@@ -271,6 +252,9 @@ void addRenderCommand(CLI::App& app, Action& run) {
                   "march-cpu (its CPU twin) or cpu (Embree reference on a tessellation)");
   cmd->add_option("--level", o->level,
                   "Level: chosen (scene default), first, last (spectrum default) or a number");
+  cmd->add_option("--view", o->view,
+                  "Camera: a view the scene names, or auto (framing the scene's bounds); default: "
+                  "the scene's first view, else auto");
   cmd->add_option("--resolution", o->resolution,
                   "cpu backend: tessellation cells along each geometry's longest side (256)");
   cmd->add_option("--threads", o->threads, "CPU threads (default: all)");

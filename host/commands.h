@@ -51,6 +51,8 @@ void addCollectionCommand(CLI::App& app, Action& run);
 // `render SCENE -o OUT.png` (cmd_render.cpp): a scene or spectrum ray marched (GPU or CPU) or
 // ray cast by the Embree reference, shaded or in pen and ink, to a PNG image.
 void addRenderCommand(CLI::App& app, Action& run);
+// `view SCENE` (cmd_view.cpp): an interactive window (GLFW, Vulkan swapchain) on a scene.
+void addViewCommand(CLI::App& app, Action& run);
 
 // `info` for spectrum and scene files (.coab, .coabscene, .json): prints the report of one file
 // (one JSON line with `json`); returns the exit code (0, or 1 when the file is bad).

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   coab::host::addSpectrumCommand(app, run);
   coab::host::addCollectionCommand(app, run);
   coab::host::addRenderCommand(app, run);
+  coab::host::addViewCommand(app, run);
   coab::host::addBenchCommand(app, run);
   try {
     app.parse(argc, argv);

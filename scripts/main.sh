@@ -60,3 +60,12 @@ echo "== Rendering the co-abstraction"
 "$BIN" render "$OUT/default.coabscene" -o "$OUT/render_shaded.png" --style shaded --json | tail -n 1
 "$BIN" render "$OUT/default.coabscene" -o "$OUT/render_pen.png" --style pen --json | tail -n 1
 echo "== Wrote $OUT/render_shaded.png and $OUT/render_pen.png"
+
+# The interactive viewer, driven by a script on a virtual display (Xvfb): the window's first
+# frame, then one orbited, a level finer and in pen and ink; each screenshot is the swapchain
+# image read back. On a desktop, `coabstract view out/default/default.coabscene` opens it.
+echo "== The viewer on a virtual display"
+"$ROOT/scripts/with_xvfb.sh" "$BIN" view "$OUT/default.coabscene" --width 640 --height 360 \
+  --quiet --script "screenshot $OUT/view_first.png; orbit 60 10; level +1; style pen;
+                    screenshot $OUT/view_moved.png; quit"
+echo "== Wrote $OUT/view_first.png and $OUT/view_moved.png"

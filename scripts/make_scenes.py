@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Writes the sample scenes of scenes/ (placement files, docs/FORMAT.md) from the development
 collections (scripts/fetch_data.sh): a street of buildings and cars, a living room and a table top
-(paper figures 1 and 15). Each model is scaled to a real-world size (its models come in metres,
+(paper figures 1 and 15), with named camera views. Each model is scaled to a real-world size (its models come in metres,
 centimetres or arbitrary units) and stood on y = 0 at a chosen spot; the files name the meshes as
 "data:<collection>/<file>", resolved against the data folder when the scene is read.
 
@@ -45,14 +45,26 @@ def place(binary, name, size, axis, at, yaw=0.0):
     return name, inst
 
 
-def write(path, placed):
+def view(name, eye, target, fov, up=None):
+    """A named camera (metres, world frame): at `eye` looking at `target`, `fov` degrees across
+    the image height; `up` only when it is not +y."""
+    v = {"name": name, "eye": eye, "target": target}
+    if up:
+        v["up"] = up
+    v["fov_y_degrees"] = fov
+    return v
+
+
+def write(path, placed, views):
     models = {}
     for name, inst in placed:
         models.setdefault(name, []).append(inst)
     doc = {"format": "coab-placement", "version": 1,
-           "models": [{"file": "data:" + n, "instances": i} for n, i in models.items()]}
+           "models": [{"file": "data:" + n, "instances": i} for n, i in models.items()],
+           "views": views}
     path.write_text(json.dumps(doc, indent=1) + "\n")
-    print(f"{path.relative_to(ROOT)}: {len(models)} models, {len(placed)} instances")
+    print(f"{path.relative_to(ROOT)}: {len(models)} models, {len(placed)} instances, "
+          f"{len(views)} views")
 
 
 def main():
@@ -76,7 +88,12 @@ def main():
         lane = -2.0 if i % 2 == 0 else 2.0
         street.append(place(b, "cars/" + c, l, "xz", (lane, -26.0 + 9.0 * i),
                             0.0 if lane > 0 else 180.0))
-    write(ROOT / "scenes/street.json", street)
+    # The houses line x = +-13 and the cars x = +-2, for z from -36 to 24; the aerial view has
+    # the street across the image (north, -z, to the right).
+    write(ROOT / "scenes/street.json", street,
+          [view("overview", [36.0, 34.0, 52.0], [0.0, 0.0, -4.0], 45.0),
+           view("street_level", [0.0, 1.7, 34.0], [0.0, 2.5, -30.0], 60.0),
+           view("aerial", [0.0, 62.0, -6.0], [0.0, 0.0, -6.0], 45.0, up=[-1.0, 0.0, 0.0])])
 
     room = [place(b, "mixed/scopia_armchair3.obj", 0.95, "y", (-1.6, 0.8), 120.0),
             place(b, "mixed/sh3d_piano.obj", 1.45, "x", (1.2, -2.0)),
@@ -86,7 +103,10 @@ def main():
             place(b, "chairs/scopia_chair4.obj", 0.9, "y", (0.4, 0.9), 200.0),
             place(b, "chairs/bsby_chair3.obj", 0.9, "y", (1.4, 0.5), 160.0),
             place(b, "chairs/sh3d_chair.obj", 0.9, "y", (0.9, 1.6), 10.0)]
-    write(ROOT / "scenes/living_room.json", room)
+    # The furniture stands in x from -2.4 to 2.4 and z from -2 to 1.6, the tallest 1.45 high.
+    write(ROOT / "scenes/living_room.json", room,
+          [view("overview", [3.0, 2.8, 4.2], [0.0, 0.4, -0.2], 45.0),
+           view("doorway", [0.0, 1.6, 5.5], [0.0, 0.5, -0.5], 55.0)])
 
     table = [place(b, "mixed/sh3d_laptop.obj", 0.34, "x", (0.0, -0.1)),
              place(b, "mixed/kl_coffee-mug.obj", 0.1, "y", (0.3, 0.15)),
@@ -96,7 +116,10 @@ def main():
              place(b, "bottles_vases/kl_spray-bottle.obj", 0.25, "y", (-0.55, 0.1)),
              place(b, "bottles_vases/scopia_jar.obj", 0.14, "y", (0.6, 0.2)),
              place(b, "bottles_vases/bs0_yogurtBottle.obj", 0.18, "y", (0.15, 0.35))]
-    write(ROOT / "scenes/table_top.json", table)
+    # The objects stand in x from -0.6 to 0.6 and z from -0.25 to 0.35, at most 0.3 high.
+    write(ROOT / "scenes/table_top.json", table,
+          [view("overview", [0.7, 0.8, 1.3], [0.0, 0.06, 0.0], 40.0),
+           view("eye_level", [0.0, 0.15, 1.6], [0.0, 0.1, 0.0], 35.0)])
 
 
 if __name__ == "__main__":

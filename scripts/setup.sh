@@ -25,6 +25,7 @@ PACKAGES=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools glslang-tools
   libglm-dev libtinygltf-dev libtinyobjloader-dev libembree-dev libmeshoptimizer-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libstb-dev libxxhash-dev
+  libglfw3-dev xvfb xauth xdotool
 )
 
 missing=()

@@ -10,7 +10,7 @@ function(coab_add_test target)
   cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS;ENVIRONMENT" ${ARGN})
   if(ARG_LABEL STREQUAL "gpu")
     # Pins the validation layer and names its own leaks for LeakSanitizer (see the file).
-    list(APPEND ARG_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/gpu/gpu_test_support.cpp)
+    list(APPEND ARG_LIBS coab_validation_lsan)
   endif()
   add_executable(${target} ${ARG_SOURCES})
   target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock
@@ -61,6 +61,14 @@ coab_add_test(coab_cli_tests LABEL cpu
   SOURCES host/test_cli.cpp host/test_spectrum_cli.cpp host/test_collection_cli.cpp host/test_render_cli.cpp
   LIBS coab_core nlohmann_json::nlohmann_json)
 add_dependencies(coab_cli_tests coabstract)
+
+# The viewer (coabstract view) on a virtual X display (Xvfb) with lavapipe; every run of the
+# program validates (COAB_VULKAN_VALIDATION=1 in its environment).
+coab_add_test(coab_view_tests LABEL gpu
+  ENVIRONMENT COAB_VULKAN_VALIDATION=1
+  SOURCES host/test_view_cli.cpp
+  LIBS coab_core nlohmann_json::nlohmann_json PkgConfig::STB)
+add_dependencies(coab_view_tests coabstract)
 
 coab_add_test(coab_gpu_tests LABEL gpu
   ENVIRONMENT COAB_VULKAN_VALIDATION=1
@@ -137,13 +145,15 @@ coab_add_test(coab_coabstraction_tests LABEL cpu
 target_compile_definitions(coab_coabstraction_tests PRIVATE
   COAB_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")
 
-# CPU contact sheets (engine/render).
+# Rendering on the CPU (engine/render): contact sheets, the ray marcher's CPU twin, the Embree
+# reference, golden images, the viewer's controls.
 coab_add_test(coab_render_tests LABEL cpu
   SOURCES
     render/test_contact_sheet.cpp
     render/test_golden.cpp
     render/test_raymarch.cpp
     render/test_reference.cpp
+    render/test_viewer_controls.cpp
   LIBS coab_render coab_implicit coab_mesh PkgConfig::STB)
 # The GPU ray marcher against its CPU twin (lavapipe, validation on).
 coab_add_test(coab_render_gpu_tests LABEL gpu

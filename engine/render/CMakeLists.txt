@@ -10,7 +10,15 @@ add_library(coab_render
   src/reference_renderer.cpp
   src/render_scene.cpp
   src/shading.cpp
+  src/viewer_controls.cpp
 )
 target_include_directories(coab_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(coab_render PUBLIC coab_implicit coab_gpu coab_mesh coab_core glm::glm
   PRIVATE coab_warnings coab_shaders coab_shader_interface embree PkgConfig::STB Threads::Threads)
+
+# The interactive viewer (viewer.h): GLFW (Debian libglfw3-dev) windows on a Vulkan swapchain
+# (coab/gpu/presenter.h). A library of its own so that nothing else links the window system.
+add_library(coab_viewer src/viewer.cpp)
+target_include_directories(coab_viewer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(coab_viewer PUBLIC coab_render coab_gpu
+  PRIVATE coab_warnings glfw Vulkan::Vulkan)

@@ -232,6 +232,32 @@ TEST(Collection, SceneHoldsEveryModelAtItsChosenLevelOnTheGrid) {
     EXPECT_NEAR(in.translation.x, grid[k].translation.x, 1e-6);
     EXPECT_NEAR(in.scale, grid[k].scale, 1e-6 * grid[k].scale);
   }
+  EXPECT_TRUE(placed->scene.views.empty());  // no views given, none in the scene
+
+  // Views become the scene's named cameras, in order, rounded to float32 like the instances; a
+  // view the scene rejects (here a second "side") is an invalid argument.
+  implicit::SceneView side, top;
+  side.name = "side";
+  side.eye = {0.1, 1.0, 6.0};
+  top.name = "top";
+  top.eye = {0.0, 8.0, 0.0};
+  top.up = {0.0, 0.0, -1.0};
+  top.fov_y_degrees = 30.0;
+  const std::vector<implicit::SceneView> views = {side, top};
+  Result<CollectionResult> viewed = coabstract(data, placements, options, views);
+  ASSERT_TRUE(viewed.ok()) << viewed.error().message;
+  ASSERT_EQ(viewed->scene.views.size(), 2u);
+  EXPECT_EQ(viewed->scene.views[0].name, "side");
+  EXPECT_EQ(viewed->scene.views[0].eye.x, static_cast<double>(0.1f));
+  EXPECT_EQ(viewed->scene.views[1].up, glm::dvec3(0.0, 0.0, -1.0));
+  EXPECT_EQ(viewed->scene.views[1].fov_y_degrees, 30.0);
+  EXPECT_EQ(viewed->chosen, placed->chosen);  // views do not change the co-abstraction
+  EXPECT_EQ(viewed->metrics.bytes_scene, sceneBytes(*viewed).size());
+  const std::vector<implicit::SceneView> twice = {side, side};
+  Result<CollectionResult> bad = coabstract(data, placements, options, twice);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(bad.error().message.find("used twice"), std::string::npos) << bad.error().message;
   std::filesystem::remove_all(dir);
 }
 
@@ -294,9 +320,84 @@ TEST(Collection, PlacementFilesAreReadStrictly) {
   ASSERT_TRUE(data.ok()) << data.error().message;
   EXPECT_EQ((*data)[0].file, std::filesystem::path("/data/dir/chairs/c.obj"));
   EXPECT_FALSE(readPlacement(dir / "data.json").ok());
+  // No "views": none.
+  Result<PlacementFile> no_views = readPlacementFile(good);
+  ASSERT_TRUE(no_views.ok()) << no_views.error().message;
+  EXPECT_TRUE(no_views->views.empty());
+  EXPECT_EQ(no_views->models.size(), 2u);
   writeText(dir / "bad.json", R"({"format": "other", "version": 1, "models": []})");
   EXPECT_FALSE(readPlacement(dir / "bad.json").ok());
   EXPECT_FALSE(readPlacement(dir / "missing.json").ok());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Collection, PlacementViewsAreReadStrictly) {
+  const std::filesystem::path dir = freshDir("coab_collection_views");
+  const std::string head = R"({"format": "coab-placement", "version": 1, "models": [
+      {"file": "a.obj", "instances": [{"translation": [0, 0, 0]}]}], "views": [)";
+  const std::filesystem::path good = dir / "views.json";
+  writeText(good, head + R"({"name": "street", "eye": [0, 1.7, 30], "target": [0, 2, -30]},
+      {"name": "aerial", "eye": [0, 80, 0], "target": [0, 0, 0], "up": [0, 0, -1],
+       "fov_y_degrees": 50}]})");
+  Result<PlacementFile> p = readPlacementFile(good);
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  ASSERT_EQ(p->models.size(), 1u);
+  ASSERT_EQ(p->views.size(), 2u);
+  EXPECT_EQ(p->views[0].name, "street");
+  EXPECT_EQ(p->views[0].eye, glm::dvec3(0.0, 1.7, 30.0));
+  EXPECT_EQ(p->views[0].target, glm::dvec3(0.0, 2.0, -30.0));
+  EXPECT_EQ(p->views[0].up, glm::dvec3(0.0, 1.0, 0.0));  // the defaults
+  EXPECT_EQ(p->views[0].fov_y_degrees, 40.0);
+  EXPECT_EQ(p->views[1].up, glm::dvec3(0.0, 0.0, -1.0));
+  EXPECT_EQ(p->views[1].fov_y_degrees, 50.0);
+  // readPlacement gives the same models and drops the views.
+  Result<std::vector<CollectionInput>> models = readPlacement(good);
+  ASSERT_TRUE(models.ok());
+  EXPECT_EQ((*models)[0].file, p->models[0].file);
+
+  const struct {
+    const char* views;
+    const char* expect;  // in the message: the member, and the rule
+  } bad[] = {
+      {R"({"name": "a", "eye": [0, 0, 1], "target": [0, 0, 1]}]})", "placement.views[0].target"},
+      {R"({"name": "a", "eye": [0, 0, 1], "target": [0, 0, 0], "fov_y_degrees": 0}]})",
+       "placement.views[0].fov_y_degrees"},
+      {R"({"name": "a", "eye": [0, 0, 1], "target": [0, 0, 0], "fov_y_degrees": 170}]})",
+       "placement.views[0].fov_y_degrees"},
+      {R"({"name": "a", "eye": [0, 0, 1], "target": [0, 0, 0], "fov_y_degrees": "wide"}]})",
+       "placement.views[0].fov_y_degrees: expected a number"},
+      {R"({"name": "a", "eye": [0, 5, 0], "target": [0, 0, 0]}]})", "placement.views[0].up"},
+      {R"({"name": "a", "eye": [0, 0, 1], "target": [0, 0, 0], "up": [0, 0, 0]}]})",
+       "placement.views[0].up"},
+      {R"({"name": "a", "eye": [0, 0], "target": [0, 0, 0]}]})", "placement.views[0].eye"},
+      {R"({"name": "a", "eye": [0, 0, 1e10], "target": [0, 0, 0]}]})", "placement.views[0].eye"},
+      {R"({"name": "a", "eye": [0, 0, 1e400], "target": [0, 0, 0]}]})",
+       "1e400"},  // the parser refuses the overflow
+      {R"({"name": "", "eye": [0, 0, 1], "target": [0, 0, 0]}]})", "placement.views[0].name"},
+      {R"({"name": 7, "eye": [0, 0, 1], "target": [0, 0, 0]}]})", "placement.views[0].name"},
+      {R"({"name": "a", "target": [0, 0, 0]}]})", "missing member \"eye\""},
+      {R"({"name": "a", "eye": [0, 0, 1], "target": [0, 0, 0], "zoom": 2}]})", "unknown member"},
+      {R"({"name": "a", "name": "b", "eye": [0, 0, 1], "target": [0, 0, 0]}]})", "duplicate"},
+      {R"({"name": "a", "eye": [0, 0, 1], "target": [0, 0, 0]},
+          {"name": "a", "eye": [0, 0, 2], "target": [0, 0, 0]}]})",
+       "placement.views[1].name"},
+      {R"(7]})", "placement.views[0]"},
+  };
+  for (const auto& b : bad) {
+    const std::filesystem::path path = dir / "bad.json";
+    writeText(path, head + b.views);
+    Result<PlacementFile> r = readPlacementFile(path);
+    ASSERT_FALSE(r.ok()) << b.views;
+    EXPECT_NE(r.error().message.find(path.string()), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find(b.expect), std::string::npos) << r.error().message;
+    EXPECT_FALSE(readPlacement(path).ok());
+  }
+  writeText(dir / "bad.json",
+            R"({"format": "coab-placement", "version": 1, "models": [
+      {"file": "a.obj", "instances": [{"translation": [0, 0, 0]}]}], "views": {}})");
+  Result<PlacementFile> object = readPlacementFile(dir / "bad.json");
+  ASSERT_FALSE(object.ok());
+  EXPECT_NE(object.error().message.find("placement.views"), std::string::npos);
   std::filesystem::remove_all(dir);
 }
 

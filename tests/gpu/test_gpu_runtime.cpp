@@ -101,6 +101,13 @@ TEST_F(GpuTest, DeviceAndLimitsMeetTheVulkanMinimums) {
   // Subgroups are a power of two (at least 1) on every implementation.
   EXPECT_GE(limits.subgroup_size, 1u);
   EXPECT_EQ(limits.subgroup_size & (limits.subgroup_size - 1), 0u);
+  // Vulkan 1.1+ requires basic subgroup operations in compute shaders (specification: "Required
+  // Limits", subgroupSupportedOperations includes VK_SUBGROUP_FEATURE_BASIC_BIT).
+  EXPECT_TRUE(limits.subgroup_basic);
+  if (device.type == DeviceType::kCpu) {
+    // Lavapipe (Mesa 22.3) supports every subgroup class, which the ray marcher needs.
+    EXPECT_TRUE(limits.subgroup_arithmetic && limits.subgroup_ballot && limits.subgroup_vote);
+  }
   if (limits.timestamps) {
     EXPECT_GT(limits.timestamp_period_ns, 0.0);
     EXPECT_GE(limits.timestamp_valid_bits, 36u);  // required range is 36 to 64 bits

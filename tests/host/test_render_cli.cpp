@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "host/cli_runner.h"
+#include "host/example_scene.h"
 
 namespace {
 
@@ -17,8 +18,7 @@ using coab::testing::freshTempDir;
 using coab::testing::readAll;
 using coab::testing::runCli;
 
-const std::filesystem::path kExamples =
-    std::filesystem::path(COAB_TEST_DATA_DIR) / ".." / ".." / "scenes" / "examples";
+const std::filesystem::path& kExamples = coab::testing::kExampleSpectra;
 
 std::string q(const std::filesystem::path& p) {
   return "'" + p.string() + "'";
@@ -26,23 +26,8 @@ std::string q(const std::filesystem::path& p) {
 
 // A scene of two example spectra and three instances (rotated, scaled, translated), as JSON.
 std::filesystem::path writeScene(const std::filesystem::path& dir) {
-  nlohmann::json scene;
-  scene["format"] = "coab-scene";
-  scene["version"] = 1;
-  scene["spectra"] = nlohmann::json::array();
-  for (const char* name : {"house.json", "box_with_hole.json"}) {
-    scene["spectra"].push_back(nlohmann::json::parse(readAll(kExamples / name)));
-  }
-  auto instance = [](int spectrum, int level, double scale, double tx) {
-    // A quarter turn about y: columns (images of x, y, z) (0, 0, -1), (0, 1, 0), (1, 0, 0).
-    return nlohmann::json{{"spectrum", spectrum},
-                          {"level", level},
-                          {"scale", scale},
-                          {"rotation", {{0, 0, -1}, {0, 1, 0}, {1, 0, 0}}},
-                          {"translation", {tx, 0, 0}}};
-  };
-  scene["instances"] = {instance(0, 2, 1.0, 0.0), instance(1, 1, 0.5, 1.2),
-                        instance(1, 2, 0.8, -1.2)};
+  // A quarter turn about y: columns (images of x, y, z) (0, 0, -1), (0, 1, 0), (1, 0, 0).
+  const nlohmann::json scene = coab::testing::exampleScene({{0, 0, -1}, {0, 1, 0}, {1, 0, 0}});
   const std::filesystem::path p = dir / "scene.json";
   std::ofstream(p) << scene.dump(1);
   return p;
@@ -106,6 +91,79 @@ TEST(RenderCli, RendersASpectrumAsOneInstance) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("1 instances"), std::string::npos) << r.output;
   EXPECT_TRUE(isPng(readAll(out), 40, 30));
+}
+
+// The scene of writeScene with two named views (version 2): from +x and from -x.
+std::filesystem::path writeSceneWithViews(const std::filesystem::path& dir) {
+  nlohmann::json scene = nlohmann::json::parse(readAll(writeScene(dir)));
+  scene["version"] = 2;
+  scene["views"] = {
+      {{"name", "from_px"}, {"eye", {6, 1.5, 0.5}}, {"target", {0, 0.3, 0}}},
+      {{"name", "from_nx"},
+       {"eye", {-6, 1.5, 0.5}},
+       {"target", {0, 0.3, 0}},
+       {"fov_y_degrees", 30}},
+  };
+  const std::filesystem::path p = dir / "views.json";
+  std::ofstream(p) << scene.dump(1);
+  return p;
+}
+
+// --view picks the camera: the default is the scene's first view, a named view renders from its
+// own eye, auto frames the bounds exactly as for a scene without views; the JSON says which.
+TEST(RenderCli, ViewPicksTheCamera) {
+  const auto dir = freshTempDir("coab_render_cli_", "views");
+  const auto plain = writeScene(dir);
+  const auto views = writeSceneWithViews(dir);
+  const auto bin = dir / "views.coabscene";
+  const auto conv = runCli("convert " + q(views) + " -o " + q(bin));
+  ASSERT_EQ(conv.exit_code, 0) << conv.output;
+  auto render = [&](const std::filesystem::path& in, const std::string& view,
+                    const std::string& name) {
+    const auto out = dir / (name + ".png");
+    const auto r = runCli("render " + q(in) + " -o " + q(out) +
+                              " --width 48 --height 36 --backend march-cpu --threads 2 --json" +
+                              (view.empty() ? "" : " --view " + view),
+                          false);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    const nlohmann::json j = nlohmann::json::parse(r.lastLine(), nullptr, false);
+    EXPECT_TRUE(j.is_object()) << r.lastLine();
+    return std::make_pair(j.is_object() ? j.value("view", "") : "", readAll(out));
+  };
+  const auto first = render(bin, "", "default");
+  const auto px = render(bin, "from_px", "px");
+  const auto nx = render(bin, "from_nx", "nx");
+  const auto autoview = render(bin, "auto", "auto");
+  const auto plain_auto = render(plain, "", "plain");
+  EXPECT_EQ(first.first, "from_px");  // the first view is the default
+  EXPECT_EQ(px.first, "from_px");
+  EXPECT_EQ(nx.first, "from_nx");
+  EXPECT_EQ(autoview.first, "auto");
+  EXPECT_EQ(plain_auto.first, "auto");  // no views: the framing of the bounds
+  // The renderer is deterministic, so the same camera gives the same PNG bytes and another
+  // camera (the other side of the asymmetric scene) different ones.
+  EXPECT_EQ(first.second, px.second);
+  EXPECT_NE(px.second, nx.second);
+  EXPECT_NE(px.second, autoview.second);
+  EXPECT_EQ(autoview.second, plain_auto.second);
+  EXPECT_TRUE(isPng(px.second, 48, 36));
+
+  // An unknown name is a usage error listing the scene's views; a spectrum has only auto.
+  const auto unknown =
+      runCli("render " + q(bin) + " -o " + q(dir / "x.png") + " --backend march-cpu --view street");
+  EXPECT_EQ(unknown.exit_code, 2) << unknown.output;
+  EXPECT_NE(unknown.output.find("\"street\""), std::string::npos) << unknown.output;
+  EXPECT_NE(unknown.output.find("\"from_px\", \"from_nx\", auto"), std::string::npos)
+      << unknown.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
+  const std::string spectrum = q(kExamples / "box_with_hole.json");
+  const auto named = runCli("render " + spectrum + " -o " + q(dir / "y.png") +
+                            " --backend march-cpu --view from_px");
+  EXPECT_EQ(named.exit_code, 2) << named.output;
+  EXPECT_NE(named.output.find("its views: auto"), std::string::npos) << named.output;
+  const auto spectrum_auto = runCli("render " + spectrum + " -o " + q(dir / "y.png") +
+                                    " --width 16 --height 12 --backend march-cpu --view auto");
+  EXPECT_EQ(spectrum_auto.exit_code, 0) << spectrum_auto.output;
 }
 
 // Usage errors exit 2 and name the problem; an unreadable or invalid input exits 1; nothing is

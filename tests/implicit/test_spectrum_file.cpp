@@ -404,6 +404,238 @@ TEST(SceneFile, InstancesMustNameExistingSpectraAndLevels) {
   EXPECT_NE(st.error().message.find("instance 0: rotation"), std::string::npos);
 }
 
+Scene sceneWithViews() {
+  Scene scene = sampleScene();
+  SceneView street;
+  street.name = "street";
+  street.eye = glm::dvec3(10.0, 1.7, 0.1);
+  street.target = glm::dvec3(0.0, 1.0, -0.2);
+  street.fov_y_degrees = 55.5;
+  SceneView top;
+  top.name =
+      "vue d\xe2\x80\x99"
+      "en haut";  // 15 bytes of UTF-8: padded to 16
+  top.eye = glm::dvec3(0.0, 30.0, 0.0);
+  top.up = glm::dvec3(0.0, 0.0, -1.0);  // looking straight down, so +y cannot be up
+  scene.views = {street, top};
+  return scene;
+}
+
+std::uint32_t u32At(const std::string& bytes, std::size_t at) {
+  std::uint32_t v = 0;
+  for (int i = 0; i < 4; ++i)
+    v |= std::uint32_t{static_cast<std::uint8_t>(bytes[at + i])} << (8 * i);
+  return v;
+}
+
+// FNV-1a 64 of sampleScene's encodings as written before views existed (see the test below).
+constexpr std::uint64_t kV1BinaryHash = 16297802223132752309ull;
+constexpr std::uint64_t kV1JsonHash = 3306325635894359617ull;
+
+std::uint64_t fnv1a(std::string_view bytes) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (char c : bytes) {
+    h ^= static_cast<std::uint8_t>(c);
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+TEST(SceneFile, ASceneWithoutViewsIsVersion1AsBefore) {
+  const Scene scene = sampleScene();
+  const std::string binary = *encodeScene(scene, Encoding::kBinary);
+  const std::string json = *encodeScene(scene, Encoding::kJson);
+  // The version field (bytes 4..5) is 1 and the file ends with the 64-byte instances.
+  EXPECT_EQ(binary[4], 1);
+  EXPECT_EQ(binary[5], 0);
+  EXPECT_EQ(u32At(binary, binary.size() - 64), scene.instances[2].spectrum);
+  EXPECT_EQ(json.find("\"views\""), std::string::npos);
+  EXPECT_NE(json.find("\"version\": 1,"), std::string::npos);
+  // The bytes the writer gave before views existed: the hashes are of this scene's JSON converted
+  // to binary, and back to JSON, by `coabstract convert` built from the sources before views were
+  // added (both gave these very bytes), so a change to the version 1 bytes fails here.
+  EXPECT_EQ(fnv1a(binary), kV1BinaryHash);
+  EXPECT_EQ(fnv1a(json), kV1JsonHash);
+}
+
+TEST(SceneFile, ViewsRoundTripInVersion2) {
+  const Scene scene = sceneWithViews();
+  Result<std::string> binary = encodeScene(scene, Encoding::kBinary);
+  Result<std::string> json = encodeScene(scene, Encoding::kJson);
+  ASSERT_TRUE(binary.ok()) << binary.error().message;
+  ASSERT_TRUE(json.ok()) << json.error().message;
+  EXPECT_EQ((*binary)[4], 2);  // version 2: the view section follows the instances
+  EXPECT_NE(json->find("\"version\": 2,"), std::string::npos);
+  Result<Scene> from_binary = decodeScene(*binary);
+  Result<Scene> from_json = decodeScene(*json);
+  ASSERT_TRUE(from_binary.ok()) << from_binary.error().message;
+  ASSERT_TRUE(from_json.ok()) << from_json.error().message;
+  EXPECT_EQ(*encodeScene(*from_json, Encoding::kBinary), *binary);
+  EXPECT_EQ(*encodeScene(*from_binary, Encoding::kJson), *json);
+  for (const Scene* back : {&*from_binary, &*from_json}) {
+    ASSERT_EQ(back->views.size(), 2u);
+    EXPECT_EQ(back->views[0].name, "street");
+    EXPECT_EQ(back->views[1].name, scene.views[1].name);
+    // Stored as float32: 55.5 and the small integers are exact floats, 1.7 and 0.1 are not.
+    EXPECT_EQ(back->views[0].fov_y_degrees, 55.5);
+    EXPECT_EQ(back->views[0].eye, glm::dvec3(static_cast<float>(10.0), static_cast<float>(1.7),
+                                             static_cast<float>(0.1)));
+    EXPECT_EQ(back->views[1].up, glm::dvec3(0.0, 0.0, -1.0));
+    EXPECT_EQ(back->views[1].fov_y_degrees, 40.0);  // the default
+  }
+  // The layout (docs/FORMAT.md): version 1's bytes, then the view section. Without the views the
+  // same scene encodes to exactly the first part, with version 1 and its own size.
+  Scene plain = scene;
+  plain.views.clear();
+  const std::string v1 = *encodeScene(plain, Encoding::kBinary);
+  const std::size_t section = v1.size();
+  // u32 count, u32 0; "street": 4 + 8 + 40 bytes; the 15-byte name: 4 + 16 + 40.
+  ASSERT_EQ(binary->size(), section + 8 + 52 + 60);
+  EXPECT_EQ(binary->substr(16, section - 16), v1.substr(16));
+  EXPECT_EQ(u32At(*binary, section), 2u);
+  EXPECT_EQ(u32At(*binary, section + 4), 0u);
+  EXPECT_EQ(u32At(*binary, section + 8), 6u);
+  EXPECT_EQ(binary->substr(section + 12, 6), "street");
+  EXPECT_EQ(binary->substr(section + 18, 2), std::string(2, '\0'));
+  EXPECT_EQ(u32At(*binary, section + 60), 15u);
+}
+
+TEST(SceneFile, EveryTruncationOfAVersion2FileIsRejected) {
+  const std::string binary = *encodeScene(sceneWithViews(), Encoding::kBinary);
+  for (std::size_t n = 0; n < binary.size(); ++n) {
+    std::string cut = binary.substr(0, n);
+    EXPECT_FALSE(decodeScene(cut).ok()) << n;
+    // With the size field patched the reader goes on into the sections; still rejected.
+    if (n >= 16) {
+      for (int i = 0; i < 8; ++i)
+        cut[8 + i] = static_cast<char>((n >> (8 * i)) & 0xFF);
+      Result<Scene> r = decodeScene(cut);
+      EXPECT_FALSE(r.ok()) << n;
+      if (!r.ok()) {
+        EXPECT_TRUE(r.error().code == ErrorCode::kParseError ||
+                    r.error().code == ErrorCode::kLimitExceeded)
+            << n << ": " << r.error().message;
+      }
+    }
+  }
+  // Bytes after the last view, a version 2 file without views, a view count past the bytes.
+  auto patched = [&](std::string bytes) {
+    for (int i = 0; i < 8; ++i)
+      bytes[8 + i] = static_cast<char>((bytes.size() >> (8 * i)) & 0xFF);
+    return bytes;
+  };
+  Result<Scene> extra = decodeScene(patched(binary + std::string(4, '\0')));
+  ASSERT_FALSE(extra.ok());
+  EXPECT_NE(extra.error().message.find("after the last view"), std::string::npos)
+      << extra.error().message;
+  Scene plain = sceneWithViews();
+  plain.views.clear();
+  std::string v2_empty = *encodeScene(plain, Encoding::kBinary) + std::string(8, '\0');
+  v2_empty[4] = 2;
+  Result<Scene> empty = decodeScene(patched(v2_empty));
+  ASSERT_FALSE(empty.ok());
+  EXPECT_NE(empty.error().message.find("view count is 0"), std::string::npos);
+  std::string huge = binary;
+  const std::size_t section = encodeScene(plain, Encoding::kBinary)->size();
+  huge[section + 1] = 1;  // 258 views, over kMaxSceneViews
+  Result<Scene> over = decodeScene(huge);
+  ASSERT_FALSE(over.ok());
+  EXPECT_EQ(over.error().code, ErrorCode::kLimitExceeded);
+  huge = binary;
+  huge[section] = 100;  // 100 views cannot fit in the bytes left
+  EXPECT_FALSE(decodeScene(huge).ok());
+  huge = binary;
+  huge[section + 8] = 65;  // a 65-byte name is over the limit
+  Result<Scene> long_name = decodeScene(huge);
+  ASSERT_FALSE(long_name.ok());
+  EXPECT_NE(long_name.error().message.find("at most 64"), std::string::npos);
+  huge = binary;
+  huge[section + 60] = 60;  // the last view's name of 60 bytes runs past the 56 bytes left
+  EXPECT_FALSE(decodeScene(huge).ok());
+  huge = binary;
+  huge[section + 12] = 0;  // a NUL in a name
+  EXPECT_FALSE(decodeScene(huge).ok());
+  huge = binary;
+  huge[section + 18] = 'x';  // padding that is not zero
+  EXPECT_FALSE(decodeScene(huge).ok());
+  // A newer version is kUnsupported.
+  std::string v3 = binary;
+  v3[4] = 3;
+  Result<Scene> newer = decodeScene(v3);
+  ASSERT_FALSE(newer.ok());
+  EXPECT_EQ(newer.error().code, ErrorCode::kUnsupported);
+}
+
+TEST(SceneFile, BadViewsAreRejected) {
+  const struct {
+    const char* what;
+    void (*spoil)(SceneView&, Scene&);
+    const char* expect;
+  } cases[] = {
+      {"duplicate name", [](SceneView&, Scene& s) { s.views[1].name = "street"; }, "used twice"},
+      {"empty name", [](SceneView& v, Scene&) { v.name.clear(); }, "empty"},
+      {"long name", [](SceneView& v, Scene&) { v.name = std::string(65, 'a'); }, "65 bytes"},
+      {"bad UTF-8", [](SceneView& v, Scene&) { v.name = "a\xff"; }, "UTF-8"},
+      {"eye == target", [](SceneView& v, Scene&) { v.target = v.eye; }, "differ"},
+      {"up along the view",
+       [](SceneView& v, Scene&) {
+         v.eye = glm::dvec3(0.0, 5.0, 0.0);  // straight down: +y (the default up) is parallel
+         v.target = glm::dvec3(0.0, -1.0, 0.0);
+       },
+       "parallel"},
+      {"fov 0", [](SceneView& v, Scene&) { v.fov_y_degrees = 0.0; }, "field of view"},
+      {"fov 170", [](SceneView& v, Scene&) { v.fov_y_degrees = 170.0; }, "field of view"},
+      {"NaN eye", [](SceneView& v, Scene&) { v.eye.y = std::nan(""); }, "finite"},
+      {"far target", [](SceneView& v, Scene&) { v.target.x = 2e9; }, "within"},
+  };
+  for (const auto& c : cases) {
+    Scene scene = sceneWithViews();
+    c.spoil(scene.views[0], scene);
+    Status st = validateScene(scene);
+    ASSERT_FALSE(st.ok()) << c.what;
+    EXPECT_NE(st.error().message.find("view "), std::string::npos) << st.error().message;
+    EXPECT_NE(st.error().message.find(c.expect), std::string::npos) << st.error().message;
+    EXPECT_FALSE(encodeScene(scene, Encoding::kBinary).ok()) << c.what;
+  }
+  Scene many = sampleScene();
+  for (std::size_t i = 0; i <= kMaxSceneViews; ++i) {
+    SceneView v;
+    v.name = "v" + std::to_string(i);
+    many.views.push_back(v);
+  }
+  EXPECT_EQ(validateScene(many).error().code, ErrorCode::kLimitExceeded);
+  many.views.pop_back();
+  EXPECT_TRUE(validateScene(many).ok());  // exactly kMaxSceneViews
+
+  // The JSON reader names the member; 169.9 degrees is within the range.
+  const std::string good = *encodeScene(sceneWithViews(), Encoding::kJson);
+  const struct {
+    std::string from, to, expect;
+  } edits[] = {
+      {"\"fov_y_degrees\": 55.5", "\"fov_y_degrees\": 170", "views[0]: the field of view"},
+      {"\"fov_y_degrees\": 55.5", "\"fov_y_degrees\": 0", "views[0]: the field of view"},
+      {"\"fov_y_degrees\": 55.5", "\"fov_y_degrees\": \"wide\"", "views[0].fov_y_degrees"},
+      {"\"name\": \"street\"", "\"name\": \"street\", \"zoom\": 2", "unknown member"},
+      {"\"name\": \"street\"", "\"name\": \"street\", \"name\": \"b\"", "duplicate"},
+      {"\"eye\": [10, 1.7, 0.1]", "\"eye\": [10, 1.7]", "views[0].eye"},
+      {"\"version\": 2,", "\"version\": 1,", "views need version 2"},
+  };
+  for (const auto& e : edits) {
+    std::string text = good;
+    const std::size_t at = text.find(e.from);
+    ASSERT_NE(at, std::string::npos) << e.from;
+    text.replace(at, e.from.size(), e.to);
+    Result<Scene> r = decodeSceneJson(text);
+    ASSERT_FALSE(r.ok()) << e.to;
+    EXPECT_NE(r.error().message.find(e.expect), std::string::npos) << r.error().message;
+  }
+  std::string wide = good;
+  wide.replace(wide.find("\"fov_y_degrees\": 55.5"), 21, "\"fov_y_degrees\": 169.9");
+  Result<Scene> ok = decodeSceneJson(wide);
+  ASSERT_TRUE(ok.ok()) << ok.error().message;
+  EXPECT_EQ(ok->views[0].fov_y_degrees, static_cast<double>(169.9f));
+}
+
 TEST(SpectrumFile, WritingIsAtomicAndAFailedWriteKeepsTheOldFile) {
   const fs::path dir =
       fs::temp_directory_path() / ("coab_spectrum_file_test_" + std::to_string(::getpid()));

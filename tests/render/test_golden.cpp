@@ -127,8 +127,9 @@ Scene mirroredPair() {
   return scene;
 }
 
-// The scene marched with shadows and ambient occlusion on (the defaults), framed by frameBounds.
-RenderBuffers render(const Scene& scene) {
+// The scene marched with shadows and ambient occlusion on (the defaults), framed by frameBounds
+// (the camera is returned in `camera`).
+RenderBuffers render(const Scene& scene, Camera* camera_out) {
   Result<RenderScene> rs = buildRenderScene(scene, LevelChoice{});
   EXPECT_TRUE(rs.ok()) << (rs.ok() ? "" : rs.error().message);
   if (!rs.ok()) return {};
@@ -137,6 +138,7 @@ RenderBuffers render(const Scene& scene) {
   o.height = kHeight;
   o.threads = 2;
   const Camera camera = frameBounds(rs.value().bounds, double(kWidth) / kHeight);
+  *camera_out = camera;
   Result<RenderBuffers> b = marchCpu(rs.value(), camera, o);
   EXPECT_TRUE(b.ok()) << (b.ok() ? "" : b.error().message);
   return b.ok() ? std::move(b).value() : RenderBuffers{};
@@ -150,9 +152,11 @@ std::string writeTemp(const std::string& file, const Image& image) {
   return path.string();
 }
 
-void checkGolden(const std::string& name, const RenderBuffers& buffers, Style style) {
+void checkGolden(const std::string& name, const Scene& scene, Style style) {
+  Camera camera;
+  const RenderBuffers buffers = render(scene, &camera);
   ASSERT_EQ(buffers.width, kWidth);
-  Result<Image> composed = composeImage(buffers, style);
+  Result<Image> composed = composeImage(buffers, style, {}, &camera);
   ASSERT_TRUE(composed.ok()) << composed.error().message;
   const Image& actual = composed.value();
   const std::filesystem::path golden = kGoldenDir / (name + ".png");
@@ -219,16 +223,16 @@ void checkGolden(const std::string& name, const RenderBuffers& buffers, Style st
 // shows its hole and the standing cylinder with shadows; the pen images show outlines, creases
 // and hatching of the same views). Any renderer change visible in them fails these tests.
 TEST(Golden, BoxWithHoleShaded) {
-  checkGolden("box_with_hole_shaded", render(boxWithHole()), Style::kShaded);
+  checkGolden("box_with_hole_shaded", boxWithHole(), Style::kShaded);
 }
 TEST(Golden, BoxWithHolePen) {
-  checkGolden("box_with_hole_pen", render(boxWithHole()), Style::kPen);
+  checkGolden("box_with_hole_pen", boxWithHole(), Style::kPen);
 }
 TEST(Golden, MirroredPairShaded) {
-  checkGolden("mirrored_pair_shaded", render(mirroredPair()), Style::kShaded);
+  checkGolden("mirrored_pair_shaded", mirroredPair(), Style::kShaded);
 }
 TEST(Golden, MirroredPairPen) {
-  checkGolden("mirrored_pair_pen", render(mirroredPair()), Style::kPen);
+  checkGolden("mirrored_pair_pen", mirroredPair(), Style::kPen);
 }
 
 }  // namespace

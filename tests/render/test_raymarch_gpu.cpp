@@ -136,12 +136,77 @@ MarchOptions options(int w = 64, int h = 48) {
 TEST_F(RayMarchGpu, RandomScenesMatchTheCpuTwin) {
   // Random spectra (boxes, prisms, cylinders, cones with bent faces, blends,
   // negative and mirrored elements) in random poses, framed by frameBounds.
+  // Bent faces have coefficients beyond the linear ones, so these scenes run
+  // the kernel's general evaluation (not the affine one).
+  int general = 0;
   for (std::uint32_t seed : {1u, 2u, 3u}) {
     const implicit::Scene scene = randomScene(seed, 3, 6, 1.0);
     Result<RenderScene> rs = buildRenderScene(scene, {});
     ASSERT_TRUE(rs.ok());
     const Camera cam = frameBounds(rs->bounds, 64.0 / 48.0, 30.0 + 40.0 * seed, 20.0);
-    check(scene, cam, options(), "seed " + std::to_string(seed));
+    GpuMarchStats stats;
+    check(scene, cam, options(), "seed " + std::to_string(seed), {}, &stats);
+    if (!stats.affine_faces) ++general;
+  }
+  EXPECT_GT(general, 0) << "no random scene exercised the general evaluation";
+}
+
+TEST_F(RayMarchGpu, AffineFacedScenesMatchTheCpuTwin) {
+  // Flat boxes, a prism, straight cylinders and cones, a box with a hole (a
+  // negative element), a blend and a mirrored pair: every planar face has at
+  // most 3 coefficients and every lateral face at most 2, so the kernel
+  // evaluates the faces folded into g = A . q + b (raymarch.h). The twin
+  // evaluates the general form; the two are the same function up to float32
+  // rounding, so the usual tolerances hold, shadows and AO included.
+  using implicit::Sign;
+  implicit::Scene scene;
+  Frame up;  // local z along world y
+  up.axes[0] = {1.0, 0.0, 0.0};
+  up.axes[1] = {0.0, 0.0, -1.0};
+  up.axes[2] = {0.0, 1.0, 0.0};
+  scene.spectra.push_back(spectrumOf(Primitive::box(Frame{}, {0.35, 0.3, 0.25})));
+  implicit::Element hole = implicit::testing::elementOf(Primitive::cylinder(Frame{}, 0.12, 0.4));
+  hole.sign = Sign::kNegative;
+  scene.spectra.back().levels[0].elements.push_back(hole);
+  scene.spectra.push_back(spectrumOf(Primitive::box(Frame{}, {0.3, 0.15, 0.3})));
+  Frame column = up;
+  column.origin = {0.0, 0.3, 0.0};
+  implicit::Element cap = implicit::testing::elementOf(Primitive::cylinder(column, 0.12, 0.2));
+  cap.blend_radius = 0.08;
+  scene.spectra.back().levels[0].elements.push_back(cap);
+  scene.spectra.push_back(spectrumOf(Primitive::truncatedCone(up, 0.3, 0.1, 0.3)));
+  Frame side;
+  side.origin = {0.25, 0.0, 0.0};
+  implicit::Element pair = implicit::testing::elementOf(Primitive::triangularPrism(
+      side, {glm::dvec2(-0.15, -0.2), glm::dvec2(0.15, -0.2), glm::dvec2(0.0, 0.2)}, 0.2));
+  pair.mirrored = true;
+  pair.mirror.normal = {1.0, 0.0, 0.0};
+  pair.mirror.offset = 0.0;
+  scene.spectra.push_back(spectrumOf(Primitive::box(Frame{}, {0.1, 0.3, 0.1})));
+  scene.spectra.back().levels[0].elements.push_back(pair);
+  for (int i = 0; i < 12; ++i) {
+    scene.instances.push_back(instanceOf(static_cast<std::uint32_t>(i % 4), 0.8 + 0.1 * (i % 3),
+                                         testing::rotationAbout({0, 1, 0}, 37.0 * i),
+                                         {1.2 * (i % 4), 0.0, -1.2 * (i / 4)}));
+  }
+  Result<RenderScene> rs = buildRenderScene(scene, {});
+  ASSERT_TRUE(rs.ok()) << rs.error().message;
+  const Camera cam = frameBounds(rs->bounds, 64.0 / 48.0, 35.0, 30.0);
+  GpuMarchStats stats;
+  const RenderBuffers a = check(scene, cam, options(), "affine faces", {}, &stats);
+  EXPECT_TRUE(stats.affine_faces);
+  // Deterministic: the walk lists each subgroup's pixels in a run of their own,
+  // so a second render (other thread timings) gives the same bits.
+  Result<GpuRayMarcher> marcher = GpuRayMarcher::create(context());
+  ASSERT_TRUE(marcher.ok());
+  Result<RenderBuffers> b = marcher->render(*rs, cam, options());
+  ASSERT_TRUE(b.ok());
+  ASSERT_EQ(a.depth.size(), b->depth.size());
+  for (std::size_t i = 0; i < a.depth.size(); ++i) {
+    ASSERT_TRUE(a.depth[i] == b->depth[i] || (std::isinf(a.depth[i]) && std::isinf(b->depth[i])));
+    ASSERT_EQ(a.normal[i], b->normal[i]) << "pixel " << i;
+    ASSERT_EQ(a.light[i], b->light[i]) << "pixel " << i;
+    ASSERT_EQ(a.instance[i], b->instance[i]) << "pixel " << i;
   }
 }
 
@@ -225,7 +290,8 @@ TEST_F(RayMarchGpu, MarchesSplitOverDispatchesAndBandsAgree) {
   const MarchOptions o = options(32, 24);
   GpuMarchStats full;
   const RenderBuffers a = check(scene, cam, o, "default budget", {}, &full, 20);
-  EXPECT_GT(full.dispatches, 1u) << "the scene was meant to need several dispatches";
+  // The walk, then more than one march dispatch.
+  EXPECT_GT(full.dispatches, 2u) << "the scene was meant to need several dispatches";
   GpuMarchStats split;
   GpuMarchLimits limits;
   limits.loop_budget = 3000;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <string>
@@ -357,6 +358,50 @@ TEST(Compose, PenOutlinesASilhouetteAndLeavesLitAreasWhite) {
   }
 }
 
+// Pen with the camera: a plane seen at a grazing angle (its normal 84 degrees from the view
+// axis) has neighbouring depths several percent apart, which the plain relative test inks
+// across the whole face; with the camera each pixel lies on its neighbour's tangent plane, so
+// no pixel is inked. Two fronto-parallel planes of one instance at depths 5 and 8 (an occluding
+// edge) are still outlined with the camera.
+TEST(Compose, PenWithTheCameraOutlinesOccludersButNotSteepFaces) {
+  // A narrow view (10 degrees) keeps every ray in front of the plane: n . r < 0 across it.
+  constexpr int kW = 32, kH = 32;
+  Camera camera;
+  camera.eye = glm::dvec3(0.0);
+  camera.target = glm::dvec3(0.0, 0.0, -1.0);
+  camera.fov_y_degrees = 10.0;
+  auto count = [&](const RenderBuffers& b, const Camera* c) {
+    Result<Image> im = composeImage(b, Style::kPen, {}, c);
+    EXPECT_TRUE(im.ok());
+    int inked = 0;
+    for (int y = 0; y < kH; ++y)
+      for (int x = 0; x < kW; ++x)
+        inked += im.ok() && grey(*im, x, y) == kInk;
+    return inked;
+  };
+  // The plane n . p = n . p0 through p0 = (0, 0, -5): the ray t r meets it at t = n.p0 / n.r.
+  const double angle = 84.0 * 3.14159265358979323846 / 180.0;
+  const glm::dvec3 n(std::sin(angle), 0.0, std::cos(angle));
+  RenderBuffers steep = emptyBuffers(kW, kH);
+  for (int y = 0; y < kH; ++y) {
+    for (int x = 0; x < kW; ++x) {
+      const glm::dvec3 r = primaryRay(camera, x, y, kW, kH).direction;
+      const double t = glm::dot(n, glm::dvec3(0.0, 0.0, -5.0)) / glm::dot(n, r);
+      const glm::dvec3 facing = glm::dot(n, r) < 0.0 ? n : -n;
+      setHit(steep, x, y, static_cast<float>(t), glm::vec3(facing), 1.0f);
+    }
+  }
+  EXPECT_GT(count(steep, nullptr), kW * kH / 2);
+  EXPECT_EQ(count(steep, &camera), 0);
+
+  RenderBuffers step = emptyBuffers(kW, kH);
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x)
+      setHit(step, x, y, x < kW / 2 ? 5.0f : 8.0f, {0, 0, 1}, 1.0f);
+  EXPECT_EQ(count(step, &camera), kH);  // the nearer column of the edge
+  EXPECT_EQ(count(step, nullptr), kH);
+}
+
 // Pen edges between two hits: a different instance, a depth jump, or a crease ink the nearer
 // pixel; a small normal change (10 degrees < 40) and a small depth change (1% < 2%) do not.
 TEST(Compose, PenMarksInstanceChangesDepthJumpsAndCreases) {
@@ -478,6 +523,8 @@ struct Agreement {
   int agree = 0;
   double worst_depth = 0.0;  // relative
   double worst_degrees = 0.0;
+  int mismatches = 0;
+  std::string first_mismatches;  // the first 10, one line each
 };
 
 // Depth within `depth_tol` times the hit instance's world diagonal, normals within
@@ -508,6 +555,13 @@ Agreement compare(const RenderScene& rs, const RenderBuffers& ref, const RenderB
       out.worst_degrees = std::max(out.worst_degrees, std::acos(c) * 180.0 / kPi);
       const bool depth_ok = dd <= depth_tol, normal_ok = c >= cos_tol;
       if (depth_ok && normal_ok) ++out.agree;
+      if (!(depth_ok && normal_ok) && ++out.mismatches <= 10) {
+        char line[96];
+        std::snprintf(line, sizeof(line),
+                      "  pixel (%d, %d): depth %.4f diagonals, normal %.1f deg\n", x, y, dd,
+                      std::acos(c) * 180.0 / kPi);
+        out.first_mismatches += line;
+      }
       diff.rgb[3 * i] = depth_ok ? 0 : 255;
       diff.rgb[3 * i + 1] = normal_ok ? 0 : 255;
       diff.rgb[3 * i + 2] = 0;
@@ -521,15 +575,15 @@ Agreement compare(const RenderScene& rs, const RenderBuffers& ref, const RenderB
   return out;
 }
 
-void crossCheck(const Scene& scene, const std::string& name) {
+void crossCheck(const Scene& scene, const std::string& name, int w = 120, int h = 90,
+                int resolution = 256) {
   const RenderScene rs = build(scene);
   ASSERT_FALSE(rs.instances.empty());
-  const int w = 120, h = 90;
   const Camera camera = frameBounds(rs.bounds, static_cast<double>(w) / h);
   ReferenceOptions ro = smallOptions(w, h);
   ro.ambient_occlusion = false;
   ReferenceBuildOptions bo;
-  bo.resolution = 256;
+  bo.resolution = resolution;
   Result<RenderBuffers> ref = renderReference(rs, camera, ro, bo);
   ASSERT_TRUE(ref.ok()) << ref.error().message;
   MarchOptions mo;
@@ -541,19 +595,24 @@ void crossCheck(const Scene& scene, const std::string& name) {
   Result<RenderBuffers> march = marchCpu(rs, camera, mo);
   ASSERT_TRUE(march.ok()) << march.error().message;
   // Tolerances. Depth: the tessellation at 256 cells per longest side is within a cell (under
-  // 1/256 of the instance's diagonal) of the surface, and the marcher stops within hit_epsilon
-  // (1e-4) of the scene's diagonal and then bisects: 0.01 of the instance's diagonal covers both
-  // with a margin for grazing angles (measured worst: 0.0025). Normals: grad F at the marcher's
-  // hit against grad F blended from mesh vertices under a cell away, 5 degrees; across a crease
-  // the two may pick different faces within a cell of the edge, which is what the 1% allows.
+  // 1/256 of the instance's diagonal; 1/160 at 160 cells) of the surface, and the marcher stops
+  // within hit_epsilon (1e-4) of the scene's diagonal and then bisects: 0.01 of the instance's
+  // diagonal covers both with a margin for grazing angles (measured worst: 0.0025). Normals: grad F
+  // at the marcher's hit against grad F blended from mesh vertices under a cell away, 5 degrees;
+  // across a crease the two may pick different faces within a cell of the edge, which is what the
+  // 1% allows.
   const Agreement a = compare(rs, *ref, *march, 0.01, 5.0, name);
   // Enough of the image is compared (the objects cover about a tenth of it).
   EXPECT_GT(a.interior, 600) << name;
   ::testing::Test::RecordProperty(name + "_agreeing", a.agree);
   ::testing::Test::RecordProperty(name + "_interior", a.interior);
+  std::printf("%s: %d of %d interior pixels agree (worst depth %.4f diagonals, normal %.2f deg)\n",
+              name.c_str(), a.agree, a.interior, a.worst_depth, a.worst_degrees);
   EXPECT_GE(a.agree, 0.99 * a.interior)
       << name << ": " << a.agree << " of " << a.interior << " interior pixels agree; worst depth "
-      << a.worst_depth << " diagonals, worst normal " << a.worst_degrees << " degrees";
+      << a.worst_depth << " diagonals, worst normal " << a.worst_degrees << " degrees; first "
+      << "mismatches:\n"
+      << a.first_mismatches;
   // Away from silhouettes both must see the same instance: interior() asked that already; the
   // unlit lighting (no shadow, no AO in either) must agree where the normals do.
 }
@@ -584,6 +643,30 @@ TEST(CrossCheck, FourInstanceSceneReferenceAgreesWithTheMarcher) {
     scene.instances.push_back(inst);
   }
   crossCheck(scene, "four_instances");
+}
+
+// Real co-abstracted collections (tests/data/scenes/README.md: coabstract collection on the
+// bundled chairs and on the street and table-top placements), every instance at its chosen level,
+// framed by frameBounds. Larger images than the example scenes: the models cover less of them.
+void crossCheckFile(const std::string& file) {
+  Result<Scene> scene =
+      implicit::readScene(std::filesystem::path(COAB_TEST_DATA_DIR) / "scenes" / file);
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  scene->views.clear();  // the framing of the bounds, as for the example scenes
+  // 160 cells: the street's 14 geometries tessellate in a third of the time of 256 cells.
+  crossCheck(*scene, file, 240, 135, 256);
+}
+
+TEST(CrossCheck, RealChairsReferenceAgreesWithTheMarcher) {
+  crossCheckFile("default_chairs.coabscene");
+}
+
+TEST(CrossCheck, RealStreetReferenceAgreesWithTheMarcher) {
+  crossCheckFile("street.coabscene");
+}
+
+TEST(CrossCheck, RealTableTopReferenceAgreesWithTheMarcher) {
+  crossCheckFile("table_top.coabscene");
 }
 
 }  // namespace

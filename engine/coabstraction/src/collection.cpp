@@ -108,10 +108,75 @@ Result<Placement> readInstance(const nlohmann::json& v, const std::string& path)
   return p;
 }
 
+Result<implicit::SceneView> readView(const nlohmann::json& v, const std::string& path) {
+  COAB_TRY(expectJsonObject(v, path));
+  COAB_TRY(checkJsonMembers(v, path, {"name", "eye", "target", "up", "fov_y_degrees"}));
+  implicit::SceneView view;
+  Result<const nlohmann::json*> name = jsonMember(v, "name", path, true);
+  if (!name.ok()) return name.error();
+  if (!(*name)->is_string()) {
+    return jsonErrorAt(path + ".name",
+                       std::string("expected a string, found ") + (*name)->type_name());
+  }
+  view.name = (*name)->get<std::string>();
+  if (view.name.empty() || view.name.size() > implicit::kMaxSceneViewNameBytes) {
+    return jsonErrorAt(path + ".name", "must be 1..64 bytes");
+  }
+  if (view.name.find('\0') != std::string::npos || !implicit::isValidUtf8(view.name)) {
+    return jsonErrorAt(path + ".name", "is not valid UTF-8 text");
+  }
+  const auto vec = [&](const char* member, bool required, glm::dvec3& out) -> Status {
+    Result<const nlohmann::json*> m = jsonMember(v, member, path, required);
+    if (!m.ok()) return m.error();
+    if (!*m) return Status::Ok();
+    const std::string mpath = path + "." + member;
+    Result<glm::dvec3> value = readVec3(**m, mpath);
+    if (!value.ok()) return value.error();
+    for (int k = 0; k < 3; ++k) {
+      if (std::abs((*value)[k]) > implicit::kMaxModelOffset) {
+        return jsonErrorAt(mpath, "beyond the scene bounds (1e9)");
+      }
+    }
+    out = *value;
+    return Status::Ok();
+  };
+  COAB_TRY(vec("eye", true, view.eye));
+  COAB_TRY(vec("target", true, view.target));
+  COAB_TRY(vec("up", false, view.up));
+  const double distance = glm::length(view.target - view.eye);
+  if (!(distance > 0.0)) return jsonErrorAt(path + ".target", "must differ from eye");
+  const double up_length = glm::length(view.up);
+  if (!(up_length > 0.0) ||
+      !(glm::length(glm::cross((view.target - view.eye) / distance, view.up / up_length)) > 1e-9)) {
+    return jsonErrorAt(path + ".up", "must not be zero or parallel to the view direction");
+  }
+  Result<const nlohmann::json*> fov = jsonMember(v, "fov_y_degrees", path, false);
+  if (!fov.ok()) return fov.error();
+  if (*fov) {
+    Result<double> degrees = readNumber(**fov, path + ".fov_y_degrees");
+    if (!degrees.ok()) return degrees.error();
+    if (!(*degrees > 0.0) || !(*degrees < implicit::kMaxSceneViewFov)) {
+      return jsonErrorAt(path + ".fov_y_degrees", "must be in (0, 170) degrees");
+    }
+    view.fov_y_degrees = *degrees;
+  }
+  if (Status s = implicit::validateSceneView(view); !s.ok()) {
+    return jsonErrorAt(path, s.error().message);
+  }
+  return view;
+}
+
 }  // namespace
 
 Result<std::vector<CollectionInput>> readPlacement(const std::filesystem::path& path,
                                                    const std::filesystem::path& data_dir) {
+  Result<PlacementFile> file = readPlacementFile(path, data_dir);
+  if (!file.ok()) return file.error();
+  return std::move(file->models);
+}
+
+Result<PlacementFile> readPlacementFile(const std::filesystem::path& path,
+                                        const std::filesystem::path& data_dir) {
   Result<std::string> text = readFile(path, kMaxPlacementBytes);
   if (!text.ok()) return text.error();
   auto fail = [&path](const Error& e) {
@@ -121,7 +186,7 @@ Result<std::vector<CollectionInput>> readPlacement(const std::filesystem::path& 
   if (!root.ok()) return fail(root.error());
   const std::string top = "placement";
   if (Status s = expectJsonObject(*root, top); !s.ok()) return fail(s.error());
-  if (Status s = checkJsonMembers(*root, top, {"format", "version", "models"}); !s.ok()) {
+  if (Status s = checkJsonMembers(*root, top, {"format", "version", "models", "views"}); !s.ok()) {
     return fail(s.error());
   }
   Result<const nlohmann::json*> format = jsonMember(*root, "format", top, true);
@@ -140,7 +205,8 @@ Result<std::vector<CollectionInput>> readPlacement(const std::filesystem::path& 
       (*models)->size() > implicit::kMaxSceneSpectra) {
     return fail(jsonErrorAt(top + ".models", "expected an array of 1..4096 models"));
   }
-  std::vector<CollectionInput> out;
+  PlacementFile file_content;
+  std::vector<CollectionInput>& out = file_content.models;
   std::size_t instances = 0;
   const std::filesystem::path base = path.parent_path();
   for (std::size_t i = 0; i < (*models)->size(); ++i) {
@@ -186,7 +252,27 @@ Result<std::vector<CollectionInput>> readPlacement(const std::filesystem::path& 
     }
     out.push_back(std::move(input));
   }
-  return out;
+  Result<const nlohmann::json*> views = jsonMember(*root, "views", top, false);
+  if (!views.ok()) return fail(views.error());
+  if (*views) {
+    if (!(*views)->is_array() || (*views)->size() > implicit::kMaxSceneViews) {
+      return fail(jsonErrorAt(top + ".views", "expected an array of at most 256 views"));
+    }
+    for (std::size_t i = 0; i < (*views)->size(); ++i) {
+      const std::string vpath = top + ".views[" + std::to_string(i) + "]";
+      Result<implicit::SceneView> view = readView((**views)[i], vpath);
+      if (!view.ok()) return fail(view.error());
+      for (std::size_t k = 0; k < file_content.views.size(); ++k) {
+        if (file_content.views[k].name == view->name) {
+          return fail(jsonErrorAt(
+              vpath + ".name",
+              "\"" + view->name + "\" is also the name of views[" + std::to_string(k) + "]"));
+        }
+      }
+      file_content.views.push_back(std::move(*view));
+    }
+  }
+  return file_content;
 }
 
 std::vector<Placement> gridPlacement(std::span<const implicit::Spectrum> spectra) {
@@ -333,7 +419,8 @@ std::vector<ModelEntropyInput> entropyInputs(std::span<const ModelData> models) 
 
 Result<CollectionResult> coabstract(std::span<const ModelData> models,
                                     std::span<const std::vector<Placement>> placements,
-                                    const CollectionOptions& options) {
+                                    const CollectionOptions& options,
+                                    std::span<const implicit::SceneView> views) {
   if (models.empty()) return makeError(ErrorCode::kInvalidArgument, "a collection needs a model");
   const std::vector<ModelEntropyInput> inputs = entropyInputs(models);
   Result<CoabstractionObjective> objective = CoabstractionObjective::build(inputs, options.entropy);
@@ -401,6 +488,7 @@ Result<CollectionResult> coabstract(std::span<const ModelData> models,
       scene.instances.push_back(instance);
     }
   }
+  scene.views.assign(views.begin(), views.end());
   implicit::quantizeToFloat32(scene);
   if (Status s = implicit::validateScene(scene); !s.ok()) {
     return makeError(ErrorCode::kInvalidArgument, "the scene: " + s.error().message);

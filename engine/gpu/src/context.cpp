@@ -160,7 +160,8 @@ Error unavailable(std::string reason) {
 }
 
 // Creates the instance into state.instance (and the messenger when validating).
-Status createInstance(DeviceState& state, bool validation) {
+Status createInstance(DeviceState& state, bool validation,
+                      const std::vector<std::string>& window_extensions = {}) {
   // vkEnumerateInstanceVersion is Vulkan 1.1; look it up so that a 1.0 loader reads as "too old".
   auto enumerate_version = reinterpret_cast<PFN_vkEnumerateInstanceVersion>(
       vkGetInstanceProcAddr(VK_NULL_HANDLE, "vkEnumerateInstanceVersion"));
@@ -183,6 +184,16 @@ Status createInstance(DeviceState& state, bool validation) {
     // Lists portability (layered) implementations such as MoltenVK too.
     extensions.push_back(VK_KHR_PORTABILITY_ENUMERATION_EXTENSION_NAME);
     flags |= VK_INSTANCE_CREATE_ENUMERATE_PORTABILITY_BIT_KHR;
+  }
+  for (const std::string& name : window_extensions) {
+    if (!hasExtension(*available, name.c_str())) {
+      return makeError(ErrorCode::kUnsupported,
+                       "the Vulkan instance lacks " + name + ", needed to show a window");
+    }
+    if (std::none_of(extensions.begin(), extensions.end(),
+                     [&](const char* e) { return name == e; })) {
+      extensions.push_back(name.c_str());
+    }
   }
 
   VkValidationFeaturesEXT features{};
@@ -314,13 +325,16 @@ std::vector<VkQueueFamilyProperties> queueFamilies(VkPhysicalDevice physical) {
   return families;
 }
 
-// The compute queue family to use: prefer timestamps, then a compute-only family; -1 if none.
-int chooseQueueFamily(const std::vector<VkQueueFamilyProperties>& families) {
+// The compute queue family to use: prefer timestamps, then a compute-only family (with
+// `presentation`: only graphics + compute families); -1 if none.
+int chooseQueueFamily(const std::vector<VkQueueFamilyProperties>& families,
+                      bool presentation = false) {
   int best = -1;
   int best_score = -1;
   for (std::size_t i = 0; i < families.size(); ++i) {
     const VkQueueFamilyProperties& f = families[i];
     if ((f.queueFlags & VK_QUEUE_COMPUTE_BIT) == 0 || f.queueCount == 0) continue;
+    if (presentation && (f.queueFlags & VK_QUEUE_GRAPHICS_BIT) == 0) continue;
     const int score =
         (f.timestampValidBits > 0 ? 2 : 0) + ((f.queueFlags & VK_QUEUE_GRAPHICS_BIT) == 0 ? 1 : 0);
     if (score > best_score) {
@@ -430,9 +444,11 @@ Status choosePhysicalDevice(DeviceState& state, const ContextOptions& options) {
 
 Status createDevice(DeviceState& state) {
   const std::vector<VkQueueFamilyProperties> families = queueFamilies(state.physical);
-  const int family = chooseQueueFamily(families);
-  if (family < 0)
-    return unavailable("Vulkan device '" + state.info.name + "' has no compute queue");
+  const int family = chooseQueueFamily(families, state.presentation);
+  if (family < 0) {
+    return unavailable("Vulkan device '" + state.info.name + "' has no " +
+                       (state.presentation ? "graphics and compute queue" : "compute queue"));
+  }
   state.queue_family = static_cast<std::uint32_t>(family);
 
   VkPhysicalDeviceFeatures supported{};
@@ -451,6 +467,14 @@ Status createDevice(DeviceState& state) {
   // The specification requires enabling it on portability (layered) implementations.
   constexpr const char* kPortabilitySubset = "VK_KHR_portability_subset";
   if (hasExtension(device_extensions, kPortabilitySubset)) extensions.push_back(kPortabilitySubset);
+  if (state.presentation) {
+    if (!hasExtension(device_extensions, VK_KHR_SWAPCHAIN_EXTENSION_NAME)) {
+      return makeError(
+          ErrorCode::kUnsupported,
+          "Vulkan device '" + state.info.name + "' has no VK_KHR_swapchain: cannot show a window");
+    }
+    extensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+  }
 
   const float priority = 1.0f;
   VkDeviceQueueCreateInfo queue{};
@@ -494,6 +518,12 @@ Status createDevice(DeviceState& state) {
   out.max_push_constants_bytes = l.maxPushConstantsSize;
   out.max_storage_buffers_per_stage = l.maxPerStageDescriptorStorageBuffers;
   out.subgroup_size = subgroup.subgroupSize;
+  const bool compute_subgroups = (subgroup.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) != 0;
+  const VkSubgroupFeatureFlags ops = compute_subgroups ? subgroup.supportedOperations : 0;
+  out.subgroup_basic = (ops & VK_SUBGROUP_FEATURE_BASIC_BIT) != 0;
+  out.subgroup_vote = (ops & VK_SUBGROUP_FEATURE_VOTE_BIT) != 0;
+  out.subgroup_arithmetic = (ops & VK_SUBGROUP_FEATURE_ARITHMETIC_BIT) != 0;
+  out.subgroup_ballot = (ops & VK_SUBGROUP_FEATURE_BALLOT_BIT) != 0;
   out.shader_float64 = enabled.shaderFloat64 == VK_TRUE;
   out.shader_int64 = enabled.shaderInt64 == VK_TRUE;
   out.timestamp_valid_bits = families[state.queue_family].timestampValidBits;
@@ -534,7 +564,10 @@ Context::~Context() = default;
 Result<Context> Context::create(const ContextOptions& options) {
   try {
     auto state = std::make_shared<DeviceState>();
-    COAB_TRY(createInstance(*state, options.validation));
+    state->presentation = options.presentation;
+    COAB_TRY(createInstance(
+        *state, options.validation,
+        options.presentation ? options.instance_extensions : std::vector<std::string>{}));
     COAB_TRY(choosePhysicalDevice(*state, options));
     COAB_TRY(createDevice(*state));
     return Context(std::move(state));
@@ -551,6 +584,12 @@ const DeviceLimits& Context::limits() const {
 }
 bool Context::validationEnabled() const {
   return state_->validation;
+}
+bool Context::presentationEnabled() const {
+  return state_->presentation;
+}
+void* Context::instanceHandle() const {
+  return static_cast<void*>(state_->instance);
 }
 std::size_t Context::validationMessageCount() const {
   return state_->log->count();

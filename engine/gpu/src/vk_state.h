@@ -47,6 +47,7 @@ struct DeviceState {
   DeviceInfo info;
   DeviceLimits limits;
   bool validation = false;
+  bool presentation = false;  // VK_KHR_swapchain enabled, graphics + compute queue family
   std::shared_ptr<ValidationLog> log = std::make_shared<ValidationLog>();
   std::mutex queue_mutex;  // vkQueueSubmit / vkQueueWaitIdle need external synchronization
 

@@ -6,7 +6,11 @@
 #include <cfloat>
 #include <cmath>
 #include <new>
+#include <set>
 #include <string>
+#include <string_view>
+
+#include <glm/geometric.hpp>
 
 namespace coab::implicit {
 
@@ -159,6 +163,37 @@ void quantizeToFloat32(Spectrum& s) {
   }
 }
 
+Status validateSceneView(const SceneView& v) {
+  if (v.name.empty()) return invalid("the name is empty");
+  if (v.name.size() > kMaxSceneViewNameBytes) {
+    return invalid("the name has " + std::to_string(v.name.size()) + " bytes (at most " +
+                   std::to_string(kMaxSceneViewNameBytes) + ")");
+  }
+  if (v.name.find('\0') != std::string::npos || !isValidUtf8(v.name)) {
+    return invalid("the name is not valid UTF-8 text");
+  }
+  if (!finite3(v.eye) || !finite3(v.target) || !finite3(v.up)) {
+    return invalid("eye, target and up must be finite");
+  }
+  if (!within(v.eye, kMaxModelOffset) || !within(v.target, kMaxModelOffset) ||
+      !within(v.up, kMaxModelOffset)) {
+    return invalid("eye, target and up must be within 1e9");
+  }
+  const glm::dvec3 view = v.target - v.eye;
+  const double view_length = glm::length(view);
+  if (!(view_length > 0.0)) return invalid("eye and target must differ");
+  const double up_length = glm::length(v.up);
+  if (!(up_length > 0.0)) return invalid("up must not be zero");
+  if (!(glm::length(glm::cross(view / view_length, v.up / up_length)) > 1e-9)) {
+    return invalid("up must not be parallel to the view direction");
+  }
+  if (!std::isfinite(v.fov_y_degrees) || !(v.fov_y_degrees > 0.0) ||
+      !(v.fov_y_degrees < kMaxSceneViewFov)) {
+    return invalid("the field of view must be in (0, 170) degrees");
+  }
+  return Status::Ok();
+}
+
 Status validateScene(const Scene& scene) {
   if (scene.spectra.empty()) return invalid("a scene needs at least one spectrum");
   if (scene.spectra.size() > kMaxSceneSpectra) {
@@ -200,6 +235,24 @@ Status validateScene(const Scene& scene) {
       return invalid(where + "translation must be finite and within 1e9");
     }
   }
+  if (scene.views.size() > kMaxSceneViews) {
+    return makeError(ErrorCode::kLimitExceeded, std::to_string(scene.views.size()) +
+                                                    " views (at most " +
+                                                    std::to_string(kMaxSceneViews) + ")");
+  }
+  std::set<std::string_view> names;
+  for (std::size_t i = 0; i < scene.views.size(); ++i) {
+    const SceneView& v = scene.views[i];
+    if (Status s = validateSceneView(v); !s.ok()) {
+      const bool named = !v.name.empty() && v.name.size() <= kMaxSceneViewNameBytes &&
+                         v.name.find('\0') == std::string::npos && isValidUtf8(v.name);
+      return invalid("view " + std::to_string(i) + (named ? " (" + v.name + ")" : "") + ": " +
+                     s.error().message);
+    }
+    if (!names.insert(v.name).second) {
+      return invalid("view " + std::to_string(i) + " (" + v.name + "): the name is used twice");
+    }
+  }
   return Status::Ok();
 }
 
@@ -211,6 +264,12 @@ void quantizeToFloat32(Scene& scene) {
     for (int c = 0; c < 3; ++c)
       round3(in.rotation[c]);
     round3(in.translation);
+  }
+  for (SceneView& v : scene.views) {
+    round3(v.eye);
+    round3(v.target);
+    round3(v.up);
+    v.fov_y_degrees = roundToFloat32(v.fov_y_degrees);
   }
 }
 

@@ -40,6 +40,11 @@ constexpr std::size_t kSpectrumHeaderBytes = 72;
 constexpr std::size_t kMinElementBytes = 108;
 constexpr std::size_t kSceneHeaderBytes = 32;
 constexpr std::size_t kInstanceBytes = 64;
+constexpr std::uint16_t kSceneMaxVersion = kSceneViewsVersion;
+constexpr std::size_t kViewSectionHeaderBytes = 8;
+// A view: name length, the name padded to 4 bytes (at least 4: names are not empty), 10 float32.
+constexpr std::size_t kViewFixedBytes = 4 + 40;
+constexpr std::size_t kMinViewBytes = kViewFixedBytes + 4;
 // The smallest spectrum blob: header, one level count, one element.
 constexpr std::size_t kMinSpectrumBytes = kSpectrumHeaderBytes + 4 + kMinElementBytes;
 
@@ -631,7 +636,8 @@ Result<glm::dmat3> readMatrix(const json& v, const std::string& path) {
   return m;
 }
 
-Status checkFormatAndVersion(const json& obj, const std::string& path, const char* format) {
+Status checkFormatAndVersion(const json& obj, const std::string& path, const char* format,
+                             std::int64_t max_version = kFormatVersion) {
   auto f = member(obj, "format", path, true);
   if (!f.ok()) return f.error();
   auto name = readString(**f, path + ".format");
@@ -643,10 +649,10 @@ Status checkFormatAndVersion(const json& obj, const std::string& path, const cha
   if (!v.ok()) return v.error();
   auto version = readInteger(**v, path + ".version");
   if (!version.ok()) return version.error();
-  if (*version > kFormatVersion) {
+  if (*version > max_version) {
     return makeError(ErrorCode::kUnsupported, path + ".version: " + std::to_string(*version) +
                                                   " is newer than this reader (" +
-                                                  std::to_string(kFormatVersion) + ")");
+                                                  std::to_string(max_version) + ")");
   }
   if (*version < 1) return at(path + ".version", std::to_string(*version) + " is invalid");
   return Status::Ok();
@@ -874,11 +880,37 @@ Result<Spectrum> readSpectrumJson(const json& root, const std::string& path) {
   return s;
 }
 
+// One view: {"name", "eye", "target", "up" (optional), "fov_y_degrees" (optional)}.
+Result<SceneView> readViewJson(const json& v, const std::string& path) {
+  COAB_TRY(expectObject(v, path));
+  COAB_TRY(checkMembers(v, path, {"name", "eye", "target", "up", "fov_y_degrees"}));
+  SceneView view;
+  COAB_READ(name_member, member(v, "name", path, true));
+  COAB_READ(name, readString(*name_member, path + ".name"));
+  view.name = name;
+  COAB_READ(eye, readVec3Member(v, "eye", path));
+  view.eye = eye;
+  COAB_READ(target, readVec3Member(v, "target", path));
+  view.target = target;
+  COAB_READ(up_member, member(v, "up", path, false));
+  if (up_member) {
+    COAB_READ(up, readVec3(*up_member, path + ".up"));
+    view.up = up;
+  }
+  COAB_READ(fov_member, member(v, "fov_y_degrees", path, false));
+  if (fov_member) {
+    COAB_READ(fov, readReal(*fov_member, path + ".fov_y_degrees"));
+    view.fov_y_degrees = fov;
+  }
+  if (Status st = validateSceneView(view); !st.ok()) return at(path, st.error().message);
+  return view;
+}
+
 Result<Scene> readSceneJson(const json& root) {
   const std::string path = "scene";
   COAB_TRY(expectObject(root, path));
-  COAB_TRY(checkMembers(root, path, {"format", "version", "spectra", "instances"}));
-  COAB_TRY(checkFormatAndVersion(root, path, kSceneFormatName));
+  COAB_TRY(checkMembers(root, path, {"format", "version", "spectra", "instances", "views"}));
+  COAB_TRY(checkFormatAndVersion(root, path, kSceneFormatName, kSceneMaxVersion));
   Scene scene;
   COAB_READ(spectra, member(root, "spectra", path, true));
   if (!spectra->is_array() || spectra->empty()) {
@@ -925,6 +957,30 @@ Result<Scene> readSceneJson(const json& root) {
     inst.translation = translation;
     scene.instances.push_back(inst);
   }
+  COAB_READ(views, member(root, "views", path, false));
+  if (views) {
+    COAB_READ(version_member, member(root, "version", path, true));
+    if (version_member->get<std::int64_t>() < kSceneViewsVersion) {
+      return at("views", "views need version " + std::to_string(kSceneViewsVersion));
+    }
+    if (!views->is_array()) return at("views", "expected an array of views");
+    if (views->size() > kMaxSceneViews) {
+      return makeError(ErrorCode::kLimitExceeded, "views: " + std::to_string(views->size()) +
+                                                      " views (at most " +
+                                                      std::to_string(kMaxSceneViews) + ")");
+    }
+    for (std::size_t i = 0; i < views->size(); ++i) {
+      const std::string vpath = "views[" + std::to_string(i) + "]";
+      COAB_READ(view, readViewJson((*views)[i], vpath));
+      for (std::size_t k = 0; k < scene.views.size(); ++k) {
+        if (scene.views[k].name == view.name) {
+          return at(vpath + ".name",
+                    "\"" + view.name + "\" is also the name of views[" + std::to_string(k) + "]");
+        }
+      }
+      scene.views.push_back(view);
+    }
+  }
   if (Status st = validateScene(scene); !st.ok()) return parseError(st.error().message);
   return scene;
 }
@@ -934,7 +990,7 @@ Result<Scene> readSceneJson(const json& root) {
 
 void writeSceneBinary(Writer& w, const Scene& scene) {
   w.bytes(std::string_view(kMagic, 4));
-  w.u16(kFormatVersion);
+  w.u16(scene.views.empty() ? kFormatVersion : kSceneViewsVersion);
   w.u16(kKindScene);
   w.u64(0);
   w.u32(static_cast<std::uint32_t>(scene.spectra.size()));
@@ -956,7 +1012,87 @@ void writeSceneBinary(Writer& w, const Scene& scene) {
     w.vec3(in.translation);
     w.u32(0);
   }
+  if (!scene.views.empty()) {
+    w.u32(static_cast<std::uint32_t>(scene.views.size()));
+    w.u32(0);
+    for (const SceneView& v : scene.views) {
+      w.u32(static_cast<std::uint32_t>(v.name.size()));
+      w.bytes(v.name);
+      w.padTo4();
+      w.vec3(v.eye);
+      w.vec3(v.target);
+      w.vec3(v.up);
+      w.f32(v.fov_y_degrees);
+    }
+  }
   w.patchU64(8, w.size());
+}
+
+// The view section of a version 2 scene, which must end the file.
+Status readViewsBinary(Cursor& c, Scene& scene) {
+  const std::size_t section_at = c.offset();
+  COAB_READ(view_count, c.u32("view count"));
+  COAB_READ(reserved, c.u32("view section reserved field"));
+  if (view_count == 0) {
+    return atByte(section_at, ErrorCode::kParseError,
+                  "view count is 0 (a scene without views is version 1)");
+  }
+  if (view_count > kMaxSceneViews) {
+    return atByte(
+        section_at, ErrorCode::kLimitExceeded,
+        std::to_string(view_count) + " views (at most " + std::to_string(kMaxSceneViews) + ")");
+  }
+  if (reserved != 0) {
+    return atByte(section_at + 4, ErrorCode::kParseError, "view section reserved field is not 0");
+  }
+  if (kMinViewBytes * std::uint64_t{view_count} > c.left()) {
+    return atByte(section_at, ErrorCode::kParseError,
+                  std::to_string(view_count) + " views need at least " +
+                      std::to_string(kMinViewBytes * std::uint64_t{view_count}) + " more bytes, " +
+                      std::to_string(c.left()) + " left");
+  }
+  scene.views.reserve(view_count);
+  for (std::uint32_t i = 0; i < view_count; ++i) {
+    const std::size_t at = c.offset();
+    const std::string where = "view " + std::to_string(i) + ": ";
+    COAB_READ(name_bytes, c.u32("view name length"));
+    if (name_bytes == 0) return atByte(at, ErrorCode::kParseError, where + "the name is empty");
+    if (name_bytes > kMaxSceneViewNameBytes) {
+      return atByte(at, ErrorCode::kParseError,
+                    where + "a name of " + std::to_string(name_bytes) + " bytes (at most " +
+                        std::to_string(kMaxSceneViewNameBytes) + ")");
+    }
+    COAB_READ(name, c.take(name_bytes, "view name"));
+    if (name.find('\0') != std::string_view::npos || !isValidUtf8(name)) {
+      return atByte(at + 4, ErrorCode::kParseError, where + "the name is not valid UTF-8 text");
+    }
+    const std::size_t pad_at = c.offset();
+    const std::uint64_t padded = (std::uint64_t{name_bytes} + 3) / 4 * 4;
+    COAB_READ(padding, c.take(padded - name_bytes, "view name padding"));
+    for (char ch : padding) {
+      if (ch != 0)
+        return atByte(pad_at, ErrorCode::kParseError, where + "name padding is not zero");
+    }
+    SceneView v;
+    v.name = std::string(name);
+    COAB_READ(eye, c.vec3("view eye"));
+    COAB_READ(target, c.vec3("view target"));
+    COAB_READ(up, c.vec3("view up"));
+    COAB_READ(fov, c.f32("view field of view"));
+    v.eye = eye;
+    v.target = target;
+    v.up = up;
+    v.fov_y_degrees = fov;
+    if (Status st = validateSceneView(v); !st.ok()) {
+      return atByte(at, ErrorCode::kParseError, where + st.error().message);
+    }
+    scene.views.push_back(std::move(v));
+  }
+  if (c.left() != 0) {
+    return atByte(c.offset(), ErrorCode::kParseError,
+                  std::to_string(c.left()) + " bytes after the last view");
+  }
+  return Status::Ok();
 }
 
 Result<Scene> readSceneBinary(std::string_view bytes) {
@@ -972,11 +1108,12 @@ Result<Scene> readSceneBinary(std::string_view bytes) {
   }
   COAB_READ(version, c.u16("version"));
   if (version == 0) return atByte(4, ErrorCode::kParseError, "version 0 is invalid");
-  if (version > kFormatVersion) {
+  if (version > kSceneMaxVersion) {
     return atByte(4, ErrorCode::kUnsupported,
                   "version " + std::to_string(version) + " is newer than this reader (" +
-                      std::to_string(kFormatVersion) + ")");
+                      std::to_string(kSceneMaxVersion) + ")");
   }
+  const bool has_views = version >= kSceneViewsVersion;
   COAB_READ(kind, c.u16("kind"));
   if (kind != kKindScene) {
     return atByte(
@@ -1002,8 +1139,9 @@ Result<Scene> readSceneBinary(std::string_view bytes) {
   }
   if (reserved != 0) return atByte(24, ErrorCode::kParseError, "reserved field is not 0");
   const std::uint64_t instance_bytes = kInstanceBytes * std::uint64_t{instance_count};
-  const std::uint64_t needed =
-      (8 + kMinSpectrumBytes) * std::uint64_t{spectrum_count} + instance_bytes;
+  // What follows the spectra: the instances, and in version 2 at least the view section header.
+  const std::uint64_t tail_bytes = instance_bytes + (has_views ? kViewSectionHeaderBytes : 0);
+  const std::uint64_t needed = (8 + kMinSpectrumBytes) * std::uint64_t{spectrum_count} + tail_bytes;
   if (needed > c.left()) {
     return atByte(16, ErrorCode::kParseError,
                   std::to_string(spectrum_count) + " spectra and " +
@@ -1016,7 +1154,7 @@ Result<Scene> readSceneBinary(std::string_view bytes) {
   for (std::uint32_t i = 0; i < spectrum_count; ++i) {
     const std::size_t at = c.offset();
     COAB_READ(blob_bytes, c.u64("spectrum size"));
-    if (blob_bytes > c.left() - std::min<std::uint64_t>(c.left(), instance_bytes)) {
+    if (blob_bytes > c.left() - std::min<std::uint64_t>(c.left(), tail_bytes)) {
       return atByte(at, ErrorCode::kParseError,
                     "spectrum " + std::to_string(i) + " of " + std::to_string(blob_bytes) +
                         " bytes runs past the end of the spectra");
@@ -1029,10 +1167,11 @@ Result<Scene> readSceneBinary(std::string_view bytes) {
     }
     scene.spectra.push_back(std::move(s).value());
   }
-  if (c.left() != instance_bytes) {
+  if (has_views ? c.left() < tail_bytes : c.left() != instance_bytes) {
     return atByte(c.offset(), ErrorCode::kParseError,
                   std::to_string(c.left()) + " bytes left for " + std::to_string(instance_count) +
-                      " instances of " + std::to_string(kInstanceBytes) + " bytes");
+                      " instances of " + std::to_string(kInstanceBytes) + " bytes" +
+                      (has_views ? " and the view section" : ""));
   }
   scene.instances.reserve(instance_count);
   for (std::uint32_t i = 0; i < instance_count; ++i) {
@@ -1054,6 +1193,9 @@ Result<Scene> readSceneBinary(std::string_view bytes) {
     if (pad != 0)
       return atByte(at + 60, ErrorCode::kParseError, "instance reserved field is not 0");
     scene.instances.push_back(in);
+  }
+  if (has_views) {
+    if (Status st = readViewsBinary(c, scene); !st.ok()) return st.error();
   }
   if (Status st = validateScene(scene); !st.ok()) return parseError(st.error().message);
   return scene;
@@ -1151,7 +1293,8 @@ Result<std::string> encodeScene(const Scene& scene, Encoding encoding) {
         JsonEmitter j(out);
         j.line(0, "{");
         j.line(1, JsonEmitter::key("format") + "\"" + kSceneFormatName + "\",");
-        j.line(1, JsonEmitter::key("version") + std::to_string(kFormatVersion) + ",");
+        j.line(1, JsonEmitter::key("version") +
+                      std::to_string(q.views.empty() ? kFormatVersion : kSceneViewsVersion) + ",");
         j.line(1, JsonEmitter::key("spectra") + "[");
         for (std::size_t i = 0; i < q.spectra.size(); ++i) {
           emitSpectrum(j, 2, q.spectra[i], i + 1 == q.spectra.size());
@@ -1169,7 +1312,23 @@ Result<std::string> encodeScene(const Scene& scene, Encoding encoding) {
                         JsonEmitter::vec(in.translation) + "}" +
                         (i + 1 < q.instances.size() ? "," : ""));
         }
-        j.line(1, "]");
+        if (q.views.empty()) {
+          j.line(1, "]");
+        } else {
+          j.line(1, "],");
+          j.line(1, JsonEmitter::key("views") + "[");
+          for (std::size_t i = 0; i < q.views.size(); ++i) {
+            const SceneView& v = q.views[i];
+            std::string name;
+            appendJsonString(name, v.name);
+            j.line(2, "{" + JsonEmitter::key("name") + name + ", " + JsonEmitter::key("eye") +
+                          JsonEmitter::vec(v.eye) + ", " + JsonEmitter::key("target") +
+                          JsonEmitter::vec(v.target) + ", " + JsonEmitter::key("up") +
+                          JsonEmitter::vec(v.up) + ", " + JsonEmitter::key("fov_y_degrees") +
+                          floatText(v.fov_y_degrees) + "}" + (i + 1 < q.views.size() ? "," : ""));
+          }
+          j.line(1, "]");
+        }
         j.line(0, "}");
         return out;
       },

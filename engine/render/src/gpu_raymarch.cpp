@@ -1,6 +1,8 @@
 // Host driver of compute_shaders/raymarch.comp (gpu_raymarch.h): packs the scene as the CPU twin
-// does (raymarch_twin.h), uploads it, and runs batches of budgeted dispatches per band of rows
-// until every pixel of the band is done, then reads the band's states back once.
+// does (raymarch_twin.h), adds what the kernel reads besides (instance boxes after the nodes, its
+// own evaluation costs, the affine elements where every face is affine), uploads it, and per band
+// of rows runs the walk, then batches of budgeted march dispatches over the walk's pixel list until
+// every listed pixel is done, then reads the list and its results back once.
 #include "coab/render/gpu_raymarch.h"
 
 #include <algorithm>
@@ -10,6 +12,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include <glm/geometric.hpp>
 
 #include "coab/gpu/runtime.h"
 #include "coab_shaders/raymarch.h"
@@ -38,11 +42,70 @@ std::uint64_t workBound(const detail::PackedScene& scene, const MarchOptions& op
   return traversals * traversal + evals * eval + 8;
 }
 
+// Loop passes of one evaluation of `count` elements by raymarch.comp's rmEvaluateRange on one
+// subgroup whose lanes evaluate the same geometry (raymarch.h): each loop runs at most its trip
+// count plus one exit pass, and the loops nested in an exit pass one masked pass each. The bound
+// 8 + sum_e (4 + halves (4 + sum_f (2 + n_f))) covers (elements + 4) + sum_e (halves + 3 +
+// halves (faces + 2 + sum_f (n_f + 1))).
+std::uint32_t kernelEvaluationCost(const sh::ImplicitElement* elements, std::uint32_t count) {
+  return detail::evaluationCost(elements, count, detail::EvaluationLoopCost{8, 4, 4});
+}
+
+// The affine form of every element (raymarch.h), or nothing when a face is not affine.
+std::optional<std::vector<sh::RaymarchAffineElement>> affineElements(
+    const std::vector<sh::ImplicitElement>& elements) {
+  std::vector<sh::RaymarchAffineElement> out(elements.size());
+  const auto d3 = [](const glm::vec4& v) { return glm::dvec3(v.x, v.y, v.z); };
+  for (std::size_t i = 0; i < elements.size(); ++i) {
+    const sh::ImplicitElement& el = elements[i];
+    sh::RaymarchAffineElement& a = out[i];
+    a = sh::RaymarchAffineElement{};
+    a.origin = el.origin;
+    a.axis_x = el.axis_x;
+    a.axis_y = el.axis_y;
+    a.axis_z = el.axis_z;
+    a.clip_center = el.clip_center;
+    a.clip_half = el.clip_half;
+    a.mirror = el.mirror;
+    a.face_count = el.face_count;
+    a.negative = el.negative;
+    a.mirrored = el.mirrored;
+    const std::uint32_t faces = std::min(el.face_count, sh::kImplicitMaxFaces);
+    for (std::uint32_t f = 0; f < faces; ++f) {
+      const sh::ImplicitFace& face = el.faces[f];
+      const auto coefficient = [&](std::uint32_t k) {
+        return k < face.coefficient_count ? static_cast<double>(face.c[k >> 2][k & 3]) : 0.0;
+      };
+      glm::dvec3 A;
+      double b;
+      if (face.kind == sh::kImplicitFacePlanar) {
+        // g = n . (q - o) - (c0 + c1 s + c2 t), s = u . (q - o) / scale_u, t = v . (q - o) /
+        // scale_v.
+        if (face.coefficient_count > 3) return std::nullopt;
+        const double inv_u = face.origin.w, inv_v = face.u.w;
+        A = d3(face.n) - coefficient(1) * inv_u * d3(face.u) - coefficient(2) * inv_v * d3(face.v);
+        b = -glm::dot(A, d3(face.origin)) - coefficient(0);
+      } else {
+        // g = rho - (c0 + c1 t), t = q.z / half height.
+        if (face.coefficient_count > 2) return std::nullopt;
+        A = glm::dvec3(0.0, 0.0, -coefficient(1) * static_cast<double>(face.u.w));
+        b = -coefficient(0);
+        a.lateral_mask |= 1u << f;
+      }
+      a.faces[f] = glm::vec4(static_cast<float>(A.x), static_cast<float>(A.y),
+                             static_cast<float>(A.z), static_cast<float>(b));
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 struct GpuRayMarcher::Impl {
   gpu::Context context;
-  gpu::ComputePipeline pipeline;
+  gpu::ComputePipeline walk;             // the walk (raymarch.h)
+  gpu::ComputePipeline pipeline;         // the march, general elements
+  gpu::ComputePipeline affine_pipeline;  // the march, affine elements
   GpuMarchLimits limits;
   std::uint32_t default_budget = sh::kRaymarchMaxLoopBudget;
 };
@@ -60,10 +123,15 @@ Result<GpuRayMarcher> GpuRayMarcher::create(const gpu::Context& context,
   }
   const gpu::DeviceLimits& dl = context.limits();
   constexpr std::uint32_t kGroup = sh::kRaymarchGroupSize;
-  if (kGroup > dl.max_compute_work_group_size[0] || kGroup > dl.max_compute_work_group_size[1] ||
+  if (kGroup * kGroup > dl.max_compute_work_group_size[0] ||
       kGroup * kGroup > dl.max_compute_work_group_invocations) {
     return makeError(ErrorCode::kUnsupported,
-                     "GPU ray marching: the device cannot run 8 x 8 workgroups");
+                     "GPU ray marching: the device cannot run workgroups of 64");
+  }
+  if (!dl.subgroup_basic || !dl.subgroup_arithmetic || !dl.subgroup_ballot) {
+    return makeError(ErrorCode::kUnsupported,
+                     "GPU ray marching: the device lacks subgroup arithmetic or ballot operations "
+                     "in compute shaders");
   }
   if (dl.max_storage_buffers_per_stage < sh::kRaymarchBindingCount ||
       dl.max_push_constants_bytes < sizeof(sh::RaymarchPush)) {
@@ -75,18 +143,22 @@ Result<GpuRayMarcher> GpuRayMarcher::create(const gpu::Context& context,
     desc.shader = "raymarch";
     desc.storage_buffers = sh::kRaymarchBindingCount;
     desc.push_constant_bytes = sizeof(sh::RaymarchPush);
+    desc.spec_constants = {gpu::SpecConstant::u32(sh::kRaymarchSpecAffine, 0),
+                           gpu::SpecConstant::u32(sh::kRaymarchSpecWalk, 1)};
+    Result<gpu::ComputePipeline> walk = gpu::ComputePipeline::create(context, desc);
+    if (!walk.ok()) return walk.error();
+    desc.spec_constants[1] = gpu::SpecConstant::u32(sh::kRaymarchSpecWalk, 0);
     Result<gpu::ComputePipeline> pipeline = gpu::ComputePipeline::create(context, desc);
     if (!pipeline.ok()) return pipeline.error();
-    // On a CPU device (lavapipe) the iteration limit counts the loop back-edges of a whole SIMD
-    // vector of invocations (subgroup_size lanes), which is at most the sum of the lanes' own
-    // counts: each lane gets 1 / subgroup_size of the limit.
-    std::uint32_t budget = sh::kRaymarchMaxLoopBudget;
-    if (context.device().type == gpu::DeviceType::kCpu) {
-      budget /= std::max<std::uint32_t>(1, dl.subgroup_size);
-    }
-    return GpuRayMarcher(
-        std::unique_ptr<Impl>(new Impl{gpu::Context::fromState(context.sharedState()),
-                                       std::move(pipeline).value(), limits, budget}));
+    desc.spec_constants[0] = gpu::SpecConstant::u32(sh::kRaymarchSpecAffine, 1);
+    Result<gpu::ComputePipeline> affine = gpu::ComputePipeline::create(context, desc);
+    if (!affine.ok()) return affine.error();
+    // The budget counts the loop passes of a whole subgroup (raymarch.h), as lavapipe's iteration
+    // limit does for its SIMD vectors.
+    const std::uint32_t budget = sh::kRaymarchMaxLoopBudget;
+    return GpuRayMarcher(std::unique_ptr<Impl>(
+        new Impl{gpu::Context::fromState(context.sharedState()), std::move(walk).value(),
+                 std::move(pipeline).value(), std::move(affine).value(), limits, budget}));
   } catch (const std::bad_alloc&) {
     return outOfMemory();
   }
@@ -99,10 +171,30 @@ Result<RenderBuffers> GpuRayMarcher::render(const RenderScene& scene, const Came
   COAB_TRY(detail::validateMarch(camera, options));
   Result<detail::PackedScene> packed = detail::packScene(scene, options);
   if (!packed.ok()) return packed.error();
+  // After the BVH's nodes, one box per instance (RaymarchNode::bounds; raymarch.h), so that the
+  // traversal loads one box whichever it tests.
+  const std::uint32_t node_count = static_cast<std::uint32_t>(packed->nodes.size());
+  try {
+    for (const sh::RaymarchInstance& inst : packed->instances) {
+      sh::RaymarchNode box{};
+      box.bounds_min = inst.bounds_min;
+      box.bounds_max = inst.bounds_max;
+      packed->nodes.push_back(box);
+    }
+  } catch (const std::bad_alloc&) {
+    return outOfMemory();
+  }
+  // The kernel's own bound on the loop passes of an evaluation replaces the twin's.
+  packed->max_cost = 0;
+  for (sh::RaymarchInstance& inst : packed->instances) {
+    inst.cost =
+        kernelEvaluationCost(packed->elements.data() + inst.element_offset, inst.element_count);
+    packed->max_cost = std::max(packed->max_cost, inst.cost);
+  }
   const std::uint32_t budget =
       im.limits.loop_budget == 0 ? im.default_budget : im.limits.loop_budget;
-  // A pixel must be able to take one evaluation step within one dispatch.
-  if (std::uint64_t{packed->max_cost} + 2 > budget) {
+  // A subgroup must be able to take one evaluation step within one dispatch.
+  if (std::uint64_t{packed->max_cost} + sh::kRaymarchStepOverhead > budget) {
     return makeError(
         ErrorCode::kLimitExceeded,
         "GPU ray marching: one evaluation of a geometry takes " + std::to_string(packed->max_cost) +
@@ -125,15 +217,34 @@ Result<RenderBuffers> GpuRayMarcher::render(const RenderScene& scene, const Came
                      "GPU ray marching: the scene or one image row exceeds a storage binding of " +
                          std::to_string(binding) + " bytes");
   }
-  const std::uint64_t per_dispatch = budget - packed->max_cost - 1;
-  const std::uint64_t max_dispatches =
-      std::min<std::uint64_t>(workBound(*packed, options) / per_dispatch + 2, 10000000);
+  // A dispatch advances an unfinished subgroup by at least one pass of one lane; a pass costs at
+  // most kRaymarchStepOverhead times its work units, and a subgroup of s lanes holds at most s
+  // times one pixel's work.
+  const std::uint64_t per_dispatch = budget - packed->max_cost - sh::kRaymarchStepOverhead + 1;
+  const std::uint64_t lanes = std::max<std::uint32_t>(1, im.context.limits().subgroup_size);
+  const std::uint64_t max_dispatches = std::min<std::uint64_t>(
+      lanes * sh::kRaymarchStepOverhead * workBound(*packed, options) / per_dispatch + 2, 10000000);
 
   try {
     const gpu::Context& ctx = im.context;
     auto elements = gpu::Buffer::create(ctx, element_bytes, gpu::MemoryKind::kDeviceLocal);
     if (!elements.ok()) return elements.error();
     COAB_TRY(elements->uploadValues(std::span<const sh::ImplicitElement>(packed->elements)));
+    const std::optional<std::vector<sh::RaymarchAffineElement>> affine =
+        affineElements(packed->elements);
+    std::optional<gpu::Buffer> affine_buffer;
+    if (affine) {
+      const std::uint64_t affine_bytes = affine->size() * sizeof(sh::RaymarchAffineElement);
+      if (affine_bytes > binding) {
+        return makeError(ErrorCode::kLimitExceeded,
+                         "GPU ray marching: the scene exceeds a storage binding");
+      }
+      auto b = gpu::Buffer::create(ctx, affine_bytes, gpu::MemoryKind::kDeviceLocal);
+      if (!b.ok()) return b.error();
+      COAB_TRY(b->uploadValues(std::span<const sh::RaymarchAffineElement>(*affine)));
+      affine_buffer.emplace(std::move(b).value());
+    }
+    const gpu::ComputePipeline& pipeline = affine ? im.affine_pipeline : im.pipeline;
     auto instances = gpu::Buffer::create(ctx, instance_bytes, gpu::MemoryKind::kDeviceLocal);
     if (!instances.ok()) return instances.error();
     COAB_TRY(instances->uploadValues(std::span<const sh::RaymarchInstance>(packed->instances)));
@@ -143,9 +254,24 @@ Result<RenderBuffers> GpuRayMarcher::render(const RenderScene& scene, const Came
     const std::uint64_t state_bytes = band_rows * width * sizeof(sh::RaymarchState);
     auto states = gpu::Buffer::create(ctx, state_bytes, gpu::MemoryKind::kHostVisible);
     if (!states.ok()) return states.error();
-    auto counters = gpu::Buffer::create(ctx, sh::kRaymarchMaxBatch * sizeof(std::uint32_t),
+    auto counters = gpu::Buffer::create(ctx, (sh::kRaymarchMaxBatch + 1) * sizeof(std::uint32_t),
                                         gpu::MemoryKind::kHostVisible);
     if (!counters.ok()) return counters.error();
+    // One list entry (and result) per walk invocation of a band.
+    constexpr std::uint64_t kGroup = sh::kRaymarchGroupSize;
+    const std::uint64_t max_entries =
+        ((width + kGroup - 1) / kGroup) * ((band_rows + kGroup - 1) / kGroup) * kGroup * kGroup;
+    if (max_entries * sizeof(sh::RaymarchResult) > binding) {
+      return makeError(ErrorCode::kLimitExceeded,
+                       "GPU ray marching: one band's results exceed a storage binding of " +
+                           std::to_string(binding) + " bytes");
+    }
+    auto list = gpu::Buffer::create(ctx, max_entries * sizeof(std::uint32_t),
+                                    gpu::MemoryKind::kHostVisible);
+    if (!list.ok()) return list.error();
+    auto results = gpu::Buffer::create(ctx, max_entries * sizeof(sh::RaymarchResult),
+                                       gpu::MemoryKind::kHostVisible);
+    if (!results.ok()) return results.error();
 
     RenderBuffers out;
     out.width = options.width;
@@ -155,49 +281,49 @@ Result<RenderBuffers> GpuRayMarcher::render(const RenderScene& scene, const Came
     out.normal.resize(pixels);
     out.light.resize(pixels);
     out.instance.resize(pixels);
-    std::vector<sh::RaymarchState> band_states;
+    std::vector<std::uint32_t> band_list;
+    std::vector<sh::RaymarchResult> band_results;
 
-    sh::RaymarchPush push =
-        detail::makePush(scene, camera, options, static_cast<std::uint32_t>(packed->nodes.size()));
+    sh::RaymarchPush push = detail::makePush(scene, camera, options, node_count);
     push.loop_budget = budget;
-    const std::uint32_t base_flags = push.flags;
     GpuMarchStats stats;
+    stats.affine_faces = affine.has_value();
     for (std::uint64_t row0 = 0; row0 < height; row0 += band_rows) {
       const std::uint64_t rows = std::min(band_rows, height - row0);
       push.row_offset = static_cast<std::uint32_t>(row0);
       push.band_rows = static_cast<std::uint32_t>(rows);
-      const gpu::GroupCount groups{
+      const gpu::GroupCount walk_groups{
           static_cast<std::uint32_t>((width + sh::kRaymarchGroupSize - 1) / sh::kRaymarchGroupSize),
           static_cast<std::uint32_t>((rows + sh::kRaymarchGroupSize - 1) / sh::kRaymarchGroupSize),
           1};
-      std::uint64_t done_dispatches = 0;
-      std::uint32_t batch_size = 1;
-      bool first = true;
-      for (;;) {
-        if (done_dispatches >= max_dispatches) {
-          return makeError(ErrorCode::kLimitExceeded,
-                           "GPU ray marching: the march did not finish within " +
-                               std::to_string(max_dispatches) + " dispatches");
-        }
+      const gpu::BufferView views[sh::kRaymarchBindingCount] = {
+          elements->view(), instances->view(),
+          nodes->view(),    states->view(0, rows * width * sizeof(sh::RaymarchState)),
+          counters->view(), affine_buffer ? affine_buffer->view() : elements->view(),
+          list->view(),     results->view()};
+      // Records `n` dispatches of `kernel` (counters 0..n-1 cleared first; for the walk all of
+      // them and the list), runs them and returns the counter of the last (the walk: the list's
+      // length).
+      const auto run = [&](const gpu::ComputePipeline& kernel, std::uint32_t n,
+                           const gpu::GroupCount& groups, bool walk) -> Result<std::uint32_t> {
         auto batch = gpu::CommandBatch::begin(ctx);
         if (!batch.ok()) return batch.error();
-        COAB_TRY(batch->fill(counters->view(), 0u));
+        COAB_TRY(batch->fill(walk
+                                 ? counters->view()
+                                 : counters->view(0, sh::kRaymarchMaxBatch * sizeof(std::uint32_t)),
+                             0u));
+        if (walk) COAB_TRY(batch->fill(list->view(), sh::kNoIndex));
         batch->barrier();
         std::optional<std::uint32_t> t0;
         if (dl.timestamps) {
           auto t = batch->timestamp();
           if (t.ok()) t0 = *t;
         }
-        const std::uint32_t n = batch_size;
         for (std::uint32_t k = 0; k < n; ++k) {
-          push.flags = base_flags | (first ? sh::kRaymarchFlagInit : 0u);
           push.counter = k;
-          first = false;
-          COAB_TRY(batch->dispatch(
-              im.pipeline,
-              {elements->view(), instances->view(), nodes->view(),
-               states->view(0, rows * width * sizeof(sh::RaymarchState)), counters->view()},
-              push, groups));
+          COAB_TRY(batch->dispatch(kernel, std::span<const gpu::BufferView>(views),
+                                   std::as_bytes(std::span<const sh::RaymarchPush>(&push, 1)),
+                                   groups));
           batch->barrier();
         }
         std::optional<std::uint32_t> t1;
@@ -211,21 +337,58 @@ Result<RenderBuffers> GpuRayMarcher::render(const RenderScene& scene, const Came
           if (ns.ok()) stats.device_ns += (*ns)[*t1] - (*ns)[*t0];
         }
         stats.dispatches += n;
-        done_dispatches += n;
-        std::uint32_t unfinished = 0;
-        COAB_TRY(counters->downloadValues(std::span<std::uint32_t>(&unfinished, 1), n - 1));
-        if (unfinished == 0) break;
-        batch_size = std::min<std::uint32_t>(batch_size * 2, sh::kRaymarchMaxBatch);
+        std::uint32_t value = 0;
+        COAB_TRY(counters->downloadValues(std::span<std::uint32_t>(&value, 1),
+                                          walk ? sh::kRaymarchListCount : n - 1));
+        return value;
+      };
+      Result<std::uint32_t> listed = run(im.walk, 1, walk_groups, true);
+      if (!listed.ok()) return listed.error();
+      if (*listed > 0) {
+        constexpr std::uint32_t kEntries = sh::kRaymarchGroupSize * sh::kRaymarchGroupSize;
+        const std::uint32_t list_groups = (*listed + kEntries - 1) / kEntries;
+        const std::uint32_t gx = std::min<std::uint32_t>(list_groups, 32768);
+        const gpu::GroupCount groups{gx, (list_groups + gx - 1) / gx, 1};
+        std::uint64_t done_dispatches = 0;
+        std::uint32_t batch_size = 1;
+        for (;;) {
+          if (done_dispatches >= max_dispatches) {
+            return makeError(ErrorCode::kLimitExceeded,
+                             "GPU ray marching: the march did not finish within " +
+                                 std::to_string(max_dispatches) + " dispatches");
+          }
+          Result<std::uint32_t> unfinished = run(pipeline, batch_size, groups, false);
+          if (!unfinished.ok()) return unfinished.error();
+          done_dispatches += batch_size;
+          if (*unfinished == 0) break;
+          batch_size = std::min<std::uint32_t>(batch_size * 2, sh::kRaymarchMaxBatch);
+        }
       }
-      band_states.resize(static_cast<std::size_t>(rows * width));
-      COAB_TRY(states->downloadValues(std::span<sh::RaymarchState>(band_states)));
-      for (std::size_t i = 0; i < band_states.size(); ++i) {
-        const sh::RaymarchState& s = band_states[i];
-        const std::size_t p = static_cast<std::size_t>(row0 * width) + i;
-        out.depth[p] = s.normal_depth.w;
-        out.normal[p] = glm::vec3(s.normal_depth);
-        out.light[p] = s.light;
-        out.instance[p] = s.instance;
+      // Pixels the walk finished missed every box (the kernel's miss outputs); the others' outputs
+      // are their list entries' results.
+      const std::size_t band_first = static_cast<std::size_t>(row0 * width);
+      const std::size_t band_pixels = static_cast<std::size_t>(rows * width);
+      std::fill_n(out.depth.begin() + static_cast<std::ptrdiff_t>(band_first), band_pixels,
+                  std::numeric_limits<float>::infinity());
+      std::fill_n(out.normal.begin() + static_cast<std::ptrdiff_t>(band_first), band_pixels,
+                  glm::vec3(0.0f));
+      std::fill_n(out.light.begin() + static_cast<std::ptrdiff_t>(band_first), band_pixels, 0.0f);
+      std::fill_n(out.instance.begin() + static_cast<std::ptrdiff_t>(band_first), band_pixels,
+                  sh::kNoIndex);
+      if (*listed > 0) {
+        band_list.resize(*listed);
+        band_results.resize(*listed);
+        COAB_TRY(list->downloadValues(std::span<std::uint32_t>(band_list)));
+        COAB_TRY(results->downloadValues(std::span<sh::RaymarchResult>(band_results)));
+        for (std::size_t i = 0; i < band_list.size(); ++i) {
+          if (band_list[i] == sh::kNoIndex) continue;
+          const sh::RaymarchResult& r = band_results[i];
+          const std::size_t p = band_first + band_list[i];
+          out.depth[p] = r.normal_depth.w;
+          out.normal[p] = glm::vec3(r.normal_depth);
+          out.light[p] = r.light;
+          out.instance[p] = r.instance;
+        }
       }
       ++stats.bands;
     }

@@ -48,7 +48,22 @@ bool marchPixel(const PackedScene& scene, const shaders::RaymarchPush& push,
 float evaluatePacked(const shaders::ImplicitElement* elements, std::uint32_t count,
                      const glm::vec3& x, glm::vec3& grad);
 
-// Loop iterations of one evaluation of `count` elements (an upper bound, see raymarch.h).
-std::uint32_t evaluationCost(const shaders::ImplicitElement* elements, std::uint32_t count);
+// A bound on the loop iterations of one evaluation of `count` elements by an evaluator whose
+// loops run over elements, mirror halves, faces and coefficients: base + sum over elements of
+// (per_element + halves (per_half + sum over faces (2 + coefficients))), saturated to 32 bits.
+struct EvaluationLoopCost {
+  std::uint32_t base = 2;
+  std::uint32_t per_element = 2;
+  std::uint32_t per_half = 2;
+};
+std::uint32_t evaluationCost(const shaders::ImplicitElement* elements, std::uint32_t count,
+                             const EvaluationLoopCost& model);
+
+// implicit_eval.glsl's loops (one unit per iteration of each loop plus one per loop for its final
+// test, two for the call): the bound raymarch.h states, with the default model.
+inline std::uint32_t evaluationCost(const shaders::ImplicitElement* elements,
+                                    std::uint32_t count) {
+  return evaluationCost(elements, count, EvaluationLoopCost{});
+}
 
 }  // namespace coab::render::detail

@@ -80,6 +80,11 @@ void buildNode(const std::vector<RenderInstance>& instances, std::vector<std::ui
 
 }  // namespace
 
+int resolveLevel(const LevelChoice& choice, int instance_level, int level_count) {
+  if (choice.chosen) return instance_level;
+  return choice.level == -1 ? level_count : std::clamp(choice.level, 1, level_count);
+}
+
 Result<RenderScene> buildRenderScene(const implicit::Scene& scene, const LevelChoice& levels) {
   COAB_TRY(implicit::validateScene(scene));
   if (scene.instances.empty()) {
@@ -95,11 +100,7 @@ Result<RenderScene> buildRenderScene(const implicit::Scene& scene, const LevelCh
     for (std::size_t i = 0; i < scene.instances.size(); ++i) {
       const implicit::SceneInstance& si = scene.instances[i];
       const implicit::Spectrum& spectrum = scene.spectra[si.spectrum];
-      int level = si.level;
-      if (!levels.chosen) {
-        level = levels.level == -1 ? spectrum.levelCount()
-                                   : std::clamp(levels.level, 1, spectrum.levelCount());
-      }
+      const int level = resolveLevel(levels, si.level, spectrum.levelCount());
       const auto key = std::make_pair(si.spectrum, level);
       auto found = geometry_of.find(key);
       if (found == geometry_of.end()) {
@@ -351,14 +352,13 @@ float evaluatePacked(const sh::ImplicitElement* elements, std::uint32_t count, c
   return F;
 }
 
-std::uint32_t evaluationCost(const sh::ImplicitElement* elements, std::uint32_t count) {
-  // One unit per iteration of each loop of implicit_eval.glsl (elements, halves, faces,
-  // coefficients) plus one per loop for its final test, and two for the call itself.
-  std::uint64_t cost = 2;
+std::uint32_t evaluationCost(const sh::ImplicitElement* elements, std::uint32_t count,
+                             const EvaluationLoopCost& model) {
+  std::uint64_t cost = model.base;
   for (std::uint32_t e = 0; e < count; ++e) {
     const sh::ImplicitElement& el = elements[e];
     const std::uint64_t halves = el.mirrored != 0u ? 2u : 1u;
-    std::uint64_t per_half = 2;
+    std::uint64_t per_half = model.per_half;
     const std::uint32_t faces = std::min(el.face_count, sh::kImplicitMaxFaces);
     for (std::uint32_t f = 0; f < faces; ++f) {
       const sh::ImplicitFace& face = el.faces[f];
@@ -367,7 +367,7 @@ std::uint32_t evaluationCost(const sh::ImplicitElement* elements, std::uint32_t 
                                   : std::min(face.coefficient_count, 5u);
       per_half += 2 + n;
     }
-    cost += 2 + halves * per_half;
+    cost += model.per_element + halves * per_half;
   }
   return static_cast<std::uint32_t>(std::min<std::uint64_t>(cost, 0xFFFFFFFFu));
 }
@@ -661,6 +661,9 @@ bool marchPixel(const PackedScene& scene, const sh::RaymarchPush& p, const Shadi
                             ? 1.0 - static_cast<double>(s.occlusion) / ao_count
                             : 1.0;
       s.light = static_cast<float>(lightAt(n, static_cast<double>(s.shadow), ao, shading));
+      if (dot3(xyz(s.normal_depth), d) > 0.0f) {
+        s.normal_depth = glm::vec4(-xyz(s.normal_depth), s.normal_depth.w);
+      }
       s.instance = scene.instances[s.instance].index;
       s.phase = sh::kRaymarchPhaseDone;
       continue;
@@ -758,8 +761,10 @@ bool marchPixel(const PackedScene& scene, const sh::RaymarchPush& p, const Shadi
     } else if (phase == sh::kRaymarchPhaseNormal) {
       vec3 n = g.x * xyz(inst.m0) + g.y * xyz(inst.m1) + g.z * xyz(inst.m2);
       const float len = length3(n);
+      // The outward normal: shadows, AO and light start from it (a normal flipped toward the
+      // camera points into the solid at a grazing hit on a silhouette); the output faces the
+      // camera (phase kRaymarchPhaseLight).
       n = len > 0.0f ? n / len : -d;
-      if (dot3(n, d) > 0.0f) n = -n;
       s.normal_depth = glm::vec4(n, s.t);
       startShadowOrLater(s, p, false);
     } else if (phase == sh::kRaymarchPhaseShadowMarch) {

@@ -51,16 +51,29 @@ bool isHit(const RenderBuffers& b, std::size_t i) {
   return b.instance[i] != kNoInstance && std::isfinite(b.depth[i]);
 }
 
-// Whether 4-neighbours i and j form an edge (shading.h, kPen).
-bool isEdge(const RenderBuffers& b, std::size_t i, std::size_t j, double depth_jump,
-            double cos_crease) {
+// Whether 4-neighbours i and j form an edge (shading.h, kPen). `rays` holds each pixel's primary
+// ray direction when the camera is known, else it is empty.
+bool isEdge(const RenderBuffers& b, const std::vector<glm::dvec3>& rays, std::size_t i,
+            std::size_t j, double depth_jump, double cos_crease) {
   const bool hi = isHit(b, i), hj = isHit(b, j);
   if (!hi && !hj) return false;
   if (hi != hj) return true;
   if (b.instance[i] != b.instance[j]) return true;
   const double di = b.depth[i], dj = b.depth[j];
-  if (std::fabs(di - dj) > depth_jump * std::min(di, dj)) return true;
+  const double tolerance = depth_jump * std::min(di, dj);
   const glm::dvec3 ni(b.normal[i]), nj(b.normal[j]);
+  if (std::fabs(di - dj) > tolerance) {
+    if (rays.empty()) return true;
+    // The depth of one pixel predicted from the other's tangent plane misses (or cannot be
+    // predicted) both ways: an occluding edge, not a steep face.
+    auto misses = [&](const glm::dvec3& n, double d_from, std::size_t from, double d_to,
+                      std::size_t to) {
+      const double toward = glm::dot(n, rays[to]);
+      if (std::fabs(toward) < 1e-3) return true;
+      return std::fabs(d_from * glm::dot(n, rays[from]) / toward - d_to) > tolerance;
+    };
+    if (misses(ni, di, i, dj, j) && misses(nj, dj, j, di, i)) return true;
+  }
   const double li = glm::length(ni), lj = glm::length(nj);
   if (li <= 0.0 || lj <= 0.0) return false;
   return glm::dot(ni, nj) / (li * lj) < cos_crease;
@@ -107,10 +120,11 @@ double lightAt(const glm::dvec3& normal, double shadow, double ao, const Shading
   return std::clamp(key + ao * ambient, 0.0, 1.0);
 }
 
-Result<Image> composeImage(const RenderBuffers& buffers, Style style,
-                           const ShadingOptions& options) {
+Result<Image> composeImage(const RenderBuffers& buffers, Style style, const ShadingOptions& options,
+                           const Camera* camera) {
   COAB_TRY(validateBuffers(buffers));
   COAB_TRY(validateShadingOptions(options));
+  if (camera != nullptr) COAB_TRY(validateCamera(*camera));
   if (style != Style::kShaded && style != Style::kPen) return invalid("unknown style");
   const int w = buffers.width, h = buffers.height;
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
@@ -136,6 +150,15 @@ Result<Image> composeImage(const RenderBuffers& buffers, Style style,
   // Pen and ink: mark edges (each inks its nearer pixel), then hatch what is left.
   const double cos_crease = std::cos(options.crease_degrees * 3.14159265358979323846 / 180.0);
   std::vector<std::uint8_t> ink(n, 0);
+  std::vector<glm::dvec3> rays;
+  if (camera != nullptr) {
+    rays.resize(n);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        rays[static_cast<std::size_t>(y) * w + x] = primaryRay(*camera, x, y, w, h).direction;
+      }
+    }
+  }
   auto nearer = [&](std::size_t i, std::size_t j) {
     const float di = isHit(buffers, i) ? buffers.depth[i] : std::numeric_limits<float>::infinity();
     const float dj = isHit(buffers, j) ? buffers.depth[j] : std::numeric_limits<float>::infinity();
@@ -144,10 +167,10 @@ Result<Image> composeImage(const RenderBuffers& buffers, Style style,
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const std::size_t i = static_cast<std::size_t>(y) * w + x;
-      if (x + 1 < w && isEdge(buffers, i, i + 1, options.depth_jump, cos_crease)) {
+      if (x + 1 < w && isEdge(buffers, rays, i, i + 1, options.depth_jump, cos_crease)) {
         ink[nearer(i, i + 1)] = 1;
       }
-      if (y + 1 < h && isEdge(buffers, i, i + w, options.depth_jump, cos_crease)) {
+      if (y + 1 < h && isEdge(buffers, rays, i, i + w, options.depth_jump, cos_crease)) {
         ink[nearer(i, i + w)] = 1;
       }
     }

@@ -50,19 +50,35 @@ struct CollectionInput {
   std::vector<Placement> instances;
 };
 
+// A placement file's content: the models with their instances, and the named cameras of the
+// scene (implicit::SceneView, in file order; may be empty).
+struct PlacementFile {
+  std::vector<CollectionInput> models;
+  std::vector<implicit::SceneView> views;
+};
+
 // Reads a placement file (docs/FORMAT.md, "Placement files"): JSON
 //   {"format": "coab-placement", "version": 1,
 //    "models": [{"file": "relative/or/absolute.obj",
 //                "instances": [{"translation": [x, y, z], "scale": s,
-//                               "rotation": {"axis": [x, y, z], "degrees": d}}]}]}
+//                               "rotation": {"axis": [x, y, z], "degrees": d}}]}],
+//    "views": [{"name": "street", "eye": [x, y, z], "target": [x, y, z], "up": [x, y, z],
+//               "fov_y_degrees": f}]}
 // with "scale" (default 1, in (0, 1e6]) and "rotation" (default none) optional, at most 4096
-// models and 10^6 instances in all. A file name is resolved against the placement file's folder,
-// except one that starts with "data:", which is resolved against `data_dir` (the development
-// collections' folder, scripts/fetch_data.sh; an error when `data_dir` is empty), so that the
-// sample scenes of scenes/ can name those meshes without copying them. Errors (kParseError,
-// naming the file and the member path): malformed JSON, unknown or duplicate members, wrong
-// types, non-finite or out-of-range numbers, a zero rotation axis, a model without instances, a
-// "data:" name without a data folder; kIoError / kLimitExceeded from reading.
+// models and 10^6 instances in all. "views" is optional (at most implicit::kMaxSceneViews, world
+// units), and in a view "up" (default +y) and "fov_y_degrees" (default 40) are; each view must
+// pass implicit::validateSceneView (a unique name of 1..64 bytes, eye != target within 1e9, up
+// not parallel to the view direction, a field of view in (0, 170) degrees). A file name is resolved
+// against the placement file's folder, except one that starts with "data:", which is resolved
+// against `data_dir` (the development collections' folder, scripts/fetch_data.sh; an error when
+// `data_dir` is empty), so that the sample scenes of scenes/ can name those meshes without copying
+// them. Errors (kParseError, naming the file and the member path): malformed JSON, unknown or
+// duplicate members, wrong types, non-finite or out-of-range numbers, a zero rotation axis, a model
+// without instances, a "data:" name without a data folder, a bad view ("placement.views[0].eye:
+// ..."); kIoError / kLimitExceeded from reading.
+Result<PlacementFile> readPlacementFile(const std::filesystem::path& path,
+                                        const std::filesystem::path& data_dir = {});
+// The models of readPlacementFile (its views dropped), with its errors.
 Result<std::vector<CollectionInput>> readPlacement(const std::filesystem::path& path,
                                                    const std::filesystem::path& data_dir = {});
 
@@ -132,11 +148,13 @@ struct CollectionResult {
 };
 
 // The co-abstraction of loaded models. `placements[i]` (may be empty, or empty per model) places
-// model i; models without placements go on the grid. Errors: those of CoabstractionObjective::
-// build and optimizeLevels; kInvalidArgument for a placement that fails validateScene.
+// model i; models without placements go on the grid. `views` (a placement file's, may be empty)
+// become the scene's named cameras, in order. Errors: those of CoabstractionObjective::build and
+// optimizeLevels; kInvalidArgument for a placement or view that fails validateScene.
 Result<CollectionResult> coabstract(std::span<const ModelData> models,
                                     std::span<const std::vector<Placement>> placements,
-                                    const CollectionOptions& options);
+                                    const CollectionOptions& options,
+                                    std::span<const implicit::SceneView> views = {});
 
 // The objective inputs of loaded models (histograms and entropies).
 std::vector<ModelEntropyInput> entropyInputs(std::span<const ModelData> models);

@@ -64,6 +64,13 @@ struct DeviceLimits {
   std::uint32_t max_push_constants_bytes = 0;
   std::uint32_t max_storage_buffers_per_stage = 0;
   std::uint32_t subgroup_size = 0;
+  // Subgroup operations compute shaders may use (VkPhysicalDeviceSubgroupProperties: both the
+  // compute stage and the operation class supported): GL_KHR_shader_subgroup_basic, _vote,
+  // _arithmetic and _ballot.
+  bool subgroup_basic = false;
+  bool subgroup_vote = false;
+  bool subgroup_arithmetic = false;
+  bool subgroup_ballot = false;
   bool shader_float64 = false;  // supported and enabled on the device
   bool shader_int64 = false;    // supported and enabled on the device
   bool timestamps = false;      // the compute queue writes timestamps (timestampValidBits > 0)
@@ -74,6 +81,13 @@ struct DeviceLimits {
 struct ContextOptions {
   bool validation = false;    // require VK_LAYER_KHRONOS_validation and record its messages
   std::string device_filter;  // empty: by type preference; else a case-insensitive name match
+  // Presentation (coab/gpu/presenter.h), off for compute-only contexts: the window system's
+  // instance extensions (e.g. glfwGetRequiredInstanceExtensions; each must be available) are
+  // enabled, the device gets VK_KHR_swapchain (required: a device without it is unusable), and
+  // the queue family is one with graphics and compute (where presentation is supported in
+  // practice; Presenter::create checks it for its surface).
+  bool presentation = false;
+  std::vector<std::string> instance_extensions;
 
   // From COAB_VULKAN_VALIDATION ("1" enables) and COAB_VULKAN_DEVICE.
   static ContextOptions fromEnvironment();
@@ -104,7 +118,8 @@ class ValidationLog {
 // submitting batches from several threads is allowed (queue submission is serialized).
 class Context {
  public:
-  // Creates the instance (Vulkan 1.2+, no window-system extensions) and the device.
+  // Creates the instance (Vulkan 1.2+; window-system extensions only with presentation) and the
+  // device.
   // Device choice: the first whose name contains options.device_filter (case-insensitive) when
   // set; otherwise the usable device ranked best by type (discrete, integrated, virtual, cpu,
   // other), the first enumerated on ties.
@@ -130,6 +145,12 @@ class Context {
 
   // Blocks until the device is idle. Errors: kGpuError.
   Status waitIdle() const;
+
+  // Whether the context was created with ContextOptions::presentation.
+  bool presentationEnabled() const;
+  // The VkInstance as an opaque pointer, for the window library's surface creation (the
+  // presenter owns the surface made with it). Valid while any object of this context lives.
+  void* instanceHandle() const;
 
   // For engine/gpu internals: the handles, and another Context on the same device.
   detail::DeviceState& state() const { return *state_; }

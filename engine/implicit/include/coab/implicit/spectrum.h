@@ -96,15 +96,42 @@ struct SceneInstance {
   glm::dvec3 translation{0.0};
 };
 
+// A named camera of a scene: a pinhole camera at `eye` looking at `target` (world units), `up`
+// giving the roll, `fov_y_degrees` across the image height.
+struct SceneView {
+  std::string name;
+  glm::dvec3 eye{0.0, 0.0, 3.0};
+  glm::dvec3 target{0.0};
+  glm::dvec3 up{0.0, 1.0, 0.0};
+  double fov_y_degrees = 40.0;
+};
+inline constexpr std::size_t kMaxSceneViews = 256;
+inline constexpr std::size_t kMaxSceneViewNameBytes = 64;
+inline constexpr double kMaxSceneViewFov = 170.0;  // fov_y_degrees in (0, 170)
+
 struct Scene {
   std::vector<Spectrum> spectra;
   std::vector<SceneInstance> instances;
+  // Named cameras (may be empty), in the order the scene lists them; the first is the default
+  // view of a renderer (coabstract render --view).
+  std::vector<SceneView> views;
 };
+
+// Ok when the view's name is non-empty valid UTF-8 without NUL of at most kMaxSceneViewNameBytes
+// bytes; eye, target and up are finite within kMaxModelOffset; eye != target; up is not parallel
+// to target - eye (|cross(unit view, unit up)| > 1e-9, as render::validateCamera); fov_y_degrees
+// is in (0, kMaxSceneViewFov). Errors: kInvalidArgument naming the problem (not the view).
+Status validateSceneView(const SceneView& view);
 
 // Ok when: 1..kMaxSceneSpectra spectra, each valid; at most kMaxSceneInstances instances, each
 // naming an existing spectrum and one of its levels, with a finite scale in (0, kMaxModelScale],
-// a rotation (as for frames) and a finite translation within kMaxModelOffset.
+// a rotation (as for frames) and a finite translation within kMaxModelOffset; at most
+// kMaxSceneViews views, each passing validateSceneView, with unique names. Errors: kLimitExceeded
+// for the counts, kInvalidArgument otherwise ("instance 3: ...", "view 1 (street): ...", counted
+// from 0).
 Status validateScene(const Scene& scene);
+// Spectra as above; instance and view numbers (scale, rotation, translation; eye, target, up,
+// field of view) rounded the same way.
 void quantizeToFloat32(Scene& scene);
 
 }  // namespace coab::implicit

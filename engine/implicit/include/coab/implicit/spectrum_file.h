@@ -30,6 +30,9 @@
 namespace coab::implicit {
 
 inline constexpr std::uint16_t kFormatVersion = 1;
+// Scenes with views are version 2 (the view section after the instances); scenes without views,
+// and every spectrum, stay version 1, so that their bytes are those an older writer gave.
+inline constexpr std::uint16_t kSceneViewsVersion = 2;
 inline constexpr std::uint16_t kKindSpectrum = 1;
 inline constexpr std::uint16_t kKindScene = 2;
 // Bound on any spectrum or scene file read (binary or JSON).

@@ -36,6 +36,10 @@ struct LevelChoice {
   int level = 0;
 };
 
+// The level an instance shows under `choice`: its own `instance_level` when chosen, else
+// choice.level clamped to 1..level_count (-1: level_count). Assumes level_count >= 1.
+int resolveLevel(const LevelChoice& choice, int instance_level, int level_count);
+
 struct RenderInstance {
   std::uint32_t geometry = 0;  // index into RenderScene::geometries
   double scale = 1.0;          // S above: world distance per frame distance
@@ -80,8 +84,11 @@ Result<RenderScene> buildRenderScene(const implicit::Scene& scene, const LevelCh
 //     until F <= 0, then bisection on the last step; else (a grazing near miss) the hit itself.
 //     depth = the crossing's t, to about 1e-5 of the step; d <= eps alone would leave an error
 //     of eps / cos(incidence).
-//  3. Normal: the gradient of F at the crossing mapped to the world (R grad), normalized,
-//     flipped to face the camera (-ray direction where the gradient vanishes).
+//  3. Normal n: the gradient of F at the crossing mapped to the world (R grad), normalized
+//     (-ray direction where the gradient vanishes): the outward normal, which steps 4-6 use. The
+//     output normal is n flipped to face the camera. (Steps 4-6 used the flipped normal at
+//     first: at a grazing hit on a silhouette, where n faces slightly away, it pointed into the
+//     solid, and shadow and AO samples inside it gave black pixels.)
 //  4. Soft shadow (shadows): from 10 eps above the hit toward the key light, each instance the
 //     ray's BVH walk meets is marched the same way and shadow = min over the steps of
 //     shadow_softness * d / max(t, eps) (I. Quilez's penumbra estimate), 0 on a hit; skipped (1)
@@ -90,7 +97,7 @@ Result<RenderScene> buildRenderScene(const implicit::Scene& scene, const LevelCh
 //     ao_radius * (the hit instance's world-box diagonal), d_j = min over the instances whose
 //     boxes lie within h_j of F S / |grad F S| (capped at h_j);
 //     ao = 1 - mean_j clamp((h_j - d_j) / h_j, 0, 1).
-//  6. light = lightAt(normal, shadow, ao, shading) (the GPU: the same formula in float32).
+//  6. light = lightAt(n, shadow, ao, shading) (the GPU: the same formula in float32).
 struct MarchOptions {
   int width = 1280;           // [1, 8192]
   int height = 720;           // [1, 8192]

@@ -23,8 +23,16 @@
 //   kShaded  a hit pixel is round(255 * clamp(albedo * light, 0, 1)); a miss shows the sky,
 //            mix(kSkyTop, kSkyBottom, (y + 0.5) / height).
 //   kPen     two 4-neighbours p, q form an edge when exactly one of them is a miss, or they hit
-//            different instances, or |depth_p - depth_q| > depth_jump * min(depth_p, depth_q)
-//            (an outline), or the angle between their normals exceeds crease_degrees (a crease);
+//            different instances, or their depths jump (an outline), or the angle between their
+//            normals exceeds crease_degrees (a crease). Depths jump where
+//            |depth_p - depth_q| > depth_jump * min(depth_p, depth_q); given the camera the
+//            buffers were rendered with, only where moreover neither pixel lies on the other's
+//            tangent plane: with r the primary ray directions (camera.h) and n the normals,
+//            q's depth predicted from p's plane is depth_p (n_p . r_p) / (n_p . r_q) (no
+//            prediction where |n_p . r_q| < 1e-3), and the jump counts when both predictions
+//            (p from q's plane too) miss by more than depth_jump * min(depth_p, depth_q). A
+//            steep face seen at a grazing angle then gets no outline across it, an occluding
+//            edge still does.
 //            an edge inks the nearer pixel of the two (smaller depth; the first in row-major
 //            order on a tie), black (kInk), so lines are one pixel wide and lie on the
 //            occluding surface. Other hit pixels get hatching with tone = 1 - light and
@@ -70,9 +78,10 @@ Status validateShadingOptions(const ShadingOptions& options);
 // The lighting formula above (options assumed valid; key_light and up are normalized here).
 double lightAt(const glm::dvec3& normal, double shadow, double ao, const ShadingOptions& options);
 
-// The image of `buffers` in `style`. Errors: kInvalidArgument (buffers of inconsistent sizes,
-// options out of range).
+// The image of `buffers` in `style`; `camera` (may be null) is the camera the buffers were
+// rendered with, for kPen's depth-jump test (above). Errors: kInvalidArgument (buffers of
+// inconsistent sizes, options out of range, an invalid camera).
 Result<Image> composeImage(const RenderBuffers& buffers, Style style,
-                           const ShadingOptions& options = {});
+                           const ShadingOptions& options = {}, const Camera* camera = nullptr);
 
 }  // namespace coab::render

@@ -1,4 +1,6 @@
-// Linked into every gpu-labelled test binary (see coab_add_test in tests/CMakeLists.txt).
+// Linked into the programs that run the Khronos validation layer in AddressSanitizer builds:
+// every gpu-labelled test binary (coab_add_test in tests/CMakeLists.txt) and, with COAB_SANITIZE,
+// coabstract itself (its CLI tests run it with COAB_VULKAN_VALIDATION=1).
 #include <dlfcn.h>
 
 // AddressSanitizer builds: the Khronos validation layer (1.3.239, Debian 12) leaks a few
