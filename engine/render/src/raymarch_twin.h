@@ -61,8 +61,7 @@ std::uint32_t evaluationCost(const shaders::ImplicitElement* elements, std::uint
 
 // implicit_eval.glsl's loops (one unit per iteration of each loop plus one per loop for its final
 // test, two for the call): the bound raymarch.h states, with the default model.
-inline std::uint32_t evaluationCost(const shaders::ImplicitElement* elements,
-                                    std::uint32_t count) {
+inline std::uint32_t evaluationCost(const shaders::ImplicitElement* elements, std::uint32_t count) {
   return evaluationCost(elements, count, EvaluationLoopCost{});
 }
 
