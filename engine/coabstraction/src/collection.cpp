@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <glm/geometric.hpp>
 
@@ -108,6 +109,8 @@ Result<Placement> readInstance(const nlohmann::json& v, const std::string& path)
   return p;
 }
 
+// One view of a placement file: the members' types here, their rules (implicit::sceneViewProblem,
+// the rules of a scene's views) named by member.
 Result<implicit::SceneView> readView(const nlohmann::json& v, const std::string& path) {
   COAB_TRY(expectJsonObject(v, path));
   COAB_TRY(checkJsonMembers(v, path, {"name", "eye", "target", "up", "fov_y_degrees"}));
@@ -119,49 +122,27 @@ Result<implicit::SceneView> readView(const nlohmann::json& v, const std::string&
                        std::string("expected a string, found ") + (*name)->type_name());
   }
   view.name = (*name)->get<std::string>();
-  if (view.name.empty() || view.name.size() > implicit::kMaxSceneViewNameBytes) {
-    return jsonErrorAt(path + ".name", "must be 1..64 bytes");
-  }
-  if (view.name.find('\0') != std::string::npos || !implicit::isValidUtf8(view.name)) {
-    return jsonErrorAt(path + ".name", "is not valid UTF-8 text");
-  }
   const auto vec = [&](const char* member, bool required, glm::dvec3& out) -> Status {
     Result<const nlohmann::json*> m = jsonMember(v, member, path, required);
     if (!m.ok()) return m.error();
     if (!*m) return Status::Ok();
-    const std::string mpath = path + "." + member;
-    Result<glm::dvec3> value = readVec3(**m, mpath);
+    Result<glm::dvec3> value = readVec3(**m, path + "." + member);
     if (!value.ok()) return value.error();
-    for (int k = 0; k < 3; ++k) {
-      if (std::abs((*value)[k]) > implicit::kMaxModelOffset) {
-        return jsonErrorAt(mpath, "beyond the scene bounds (1e9)");
-      }
-    }
     out = *value;
     return Status::Ok();
   };
   COAB_TRY(vec("eye", true, view.eye));
   COAB_TRY(vec("target", true, view.target));
   COAB_TRY(vec("up", false, view.up));
-  const double distance = glm::length(view.target - view.eye);
-  if (!(distance > 0.0)) return jsonErrorAt(path + ".target", "must differ from eye");
-  const double up_length = glm::length(view.up);
-  if (!(up_length > 0.0) ||
-      !(glm::length(glm::cross((view.target - view.eye) / distance, view.up / up_length)) > 1e-9)) {
-    return jsonErrorAt(path + ".up", "must not be zero or parallel to the view direction");
-  }
   Result<const nlohmann::json*> fov = jsonMember(v, "fov_y_degrees", path, false);
   if (!fov.ok()) return fov.error();
   if (*fov) {
     Result<double> degrees = readNumber(**fov, path + ".fov_y_degrees");
     if (!degrees.ok()) return degrees.error();
-    if (!(*degrees > 0.0) || !(*degrees < implicit::kMaxSceneViewFov)) {
-      return jsonErrorAt(path + ".fov_y_degrees", "must be in (0, 170) degrees");
-    }
     view.fov_y_degrees = *degrees;
   }
-  if (Status s = implicit::validateSceneView(view); !s.ok()) {
-    return jsonErrorAt(path, s.error().message);
+  if (std::optional<implicit::SceneViewProblem> p = implicit::sceneViewProblem(view)) {
+    return jsonErrorAt(path + "." + p->member, p->message);
   }
   return view;
 }

@@ -6,9 +6,11 @@
 #include <cfloat>
 #include <cmath>
 #include <new>
+#include <optional>
 #include <set>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include <glm/geometric.hpp>
 
@@ -163,34 +165,45 @@ void quantizeToFloat32(Spectrum& s) {
   }
 }
 
-Status validateSceneView(const SceneView& v) {
-  if (v.name.empty()) return invalid("the name is empty");
+std::optional<SceneViewProblem> sceneViewProblem(const SceneView& v) {
+  auto problem = [](const char* member, std::string message) {
+    return std::optional<SceneViewProblem>(SceneViewProblem{member, std::move(message)});
+  };
+  if (v.name.empty()) return problem("name", "the name is empty");
   if (v.name.size() > kMaxSceneViewNameBytes) {
-    return invalid("the name has " + std::to_string(v.name.size()) + " bytes (at most " +
-                   std::to_string(kMaxSceneViewNameBytes) + ")");
+    return problem("name", "the name has " + std::to_string(v.name.size()) + " bytes (at most " +
+                               std::to_string(kMaxSceneViewNameBytes) + ")");
   }
   if (v.name.find('\0') != std::string::npos || !isValidUtf8(v.name)) {
-    return invalid("the name is not valid UTF-8 text");
+    return problem("name", "the name is not valid UTF-8 text");
   }
-  if (!finite3(v.eye) || !finite3(v.target) || !finite3(v.up)) {
-    return invalid("eye, target and up must be finite");
+  const std::pair<const char*, const glm::dvec3*> points[] = {
+      {"eye", &v.eye}, {"target", &v.target}, {"up", &v.up}};
+  for (const auto& [member, point] : points) {
+    if (!finite3(*point)) return problem(member, "eye, target and up must be finite");
   }
-  if (!within(v.eye, kMaxModelOffset) || !within(v.target, kMaxModelOffset) ||
-      !within(v.up, kMaxModelOffset)) {
-    return invalid("eye, target and up must be within 1e9");
+  for (const auto& [member, point] : points) {
+    if (!within(*point, kMaxModelOffset)) {
+      return problem(member, "eye, target and up must be within 1e9");
+    }
   }
   const glm::dvec3 view = v.target - v.eye;
   const double view_length = glm::length(view);
-  if (!(view_length > 0.0)) return invalid("eye and target must differ");
+  if (!(view_length > 0.0)) return problem("target", "eye and target must differ");
   const double up_length = glm::length(v.up);
-  if (!(up_length > 0.0)) return invalid("up must not be zero");
+  if (!(up_length > 0.0)) return problem("up", "up must not be zero");
   if (!(glm::length(glm::cross(view / view_length, v.up / up_length)) > 1e-9)) {
-    return invalid("up must not be parallel to the view direction");
+    return problem("up", "up must not be parallel to the view direction");
   }
   if (!std::isfinite(v.fov_y_degrees) || !(v.fov_y_degrees > 0.0) ||
       !(v.fov_y_degrees < kMaxSceneViewFov)) {
-    return invalid("the field of view must be in (0, 170) degrees");
+    return problem("fov_y_degrees", "the field of view must be in (0, 170) degrees");
   }
+  return std::nullopt;
+}
+
+Status validateSceneView(const SceneView& v) {
+  if (std::optional<SceneViewProblem> p = sceneViewProblem(v)) return invalid(p->message);
   return Status::Ok();
 }
 

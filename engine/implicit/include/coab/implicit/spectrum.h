@@ -15,6 +15,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -122,6 +123,15 @@ struct Scene {
 // to target - eye (|cross(unit view, unit up)| > 1e-9, as render::validateCamera); fov_y_degrees
 // is in (0, kMaxSceneViewFov). Errors: kInvalidArgument naming the problem (not the view).
 Status validateSceneView(const SceneView& view);
+
+// The first rule of validateSceneView that `view` breaks, with the member it is about ("name",
+// "eye", "target", "up" or "fov_y_degrees", for readers that name members in their errors) and
+// validateSceneView's message; nullopt when the view is valid.
+struct SceneViewProblem {
+  const char* member = "";
+  std::string message;
+};
+std::optional<SceneViewProblem> sceneViewProblem(const SceneView& view);
 
 // Ok when: 1..kMaxSceneSpectra spectra, each valid; at most kMaxSceneInstances instances, each
 // naming an existing spectrum and one of its levels, with a finite scale in (0, kMaxModelScale],
