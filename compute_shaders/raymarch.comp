@@ -185,6 +185,9 @@ float rmSubvolumeAffine(uint e, vec3 x, out vec3 grad) {
   vec3 radial = vec3(rho > 0.0 ? q.x / rho : 0.0, rho > 0.0 ? q.y / rho : 0.0, 0.0);
   uint lateral = affine_elements[e].lateral_mask;
   uint faces = min(affine_elements[e].face_count, kImplicitMaxFaces);
+  // The loop keeps the winning face's index; its gradient is formed once after the loop (a
+  // vector updated under the loop's lane mask came out zero on lavapipe at some points).
+  uint best_face = kNoIndex;
   uint f = 0u;
   do {
     vec4 a = affine_elements[e].faces[f];
@@ -192,10 +195,14 @@ float rmSubvolumeAffine(uint e, vec3 x, out vec3 grad) {
     float g = dot(a.xyz, q) + a.w + (is_lateral ? rho : 0.0);
     if (f < faces && g > best) {
       best = g;
-      best_grad = (is_lateral ? a.xyz + radial : a.xyz) * mask;
+      best_face = f;
     }
     ++f;
   } while (f < faces);
+  if (best_face != kNoIndex) {
+    vec3 a = affine_elements[e].faces[best_face].xyz;
+    best_grad = (((lateral >> best_face) & 1u) != 0u ? a + radial : a) * mask;
+  }
   grad = ax * best_grad.x + ay * best_grad.y + az * best_grad.z;
   return best;
 }
@@ -288,6 +295,32 @@ void startShadowOrLater(inout RaymarchState s, bool after_shadow) {
   s.phase = kRaymarchPhaseLight;
 }
 
+// Where a pixel goes once the walk of its primary ray is over with a hit (the twin's
+// startRefinement): no evaluation, the march kept d at the hit.
+void startRefinement(inout RaymarchState s) {
+  s.steps = 0u;
+  s.slot = 0u;
+  s.t = s.best_t;
+  if (s.best_dist > 0.0) {
+    s.t_end = s.best_dist;
+    s.phase = kRaymarchPhaseRefineAhead;
+  } else if (s.best_prev < s.best_t) {
+    s.t_prev = s.best_prev;
+    s.t_end = s.best_t - s.best_prev;
+    s.best_prev = s.best_dist;
+    s.phase = kRaymarchPhaseRoot;
+  } else {
+    s.phase = kRaymarchPhaseNormal;
+  }
+}
+
+// The regula falsi point of the bracket (the twin's rootPoint).
+float rootPoint(RaymarchState s) {
+  float denom = s.t_end - s.best_prev;
+  float m = denom > 0.0 ? s.t_prev + (s.t - s.t_prev) * (s.t_end / denom) : 0.5 * (s.t_prev + s.t);
+  return min(max(m, s.t_prev), s.t);
+}
+
 bool rmTraversalPhase(uint phase) {
   return phase == kRaymarchPhasePrimary || phase == kRaymarchPhaseShadow ||
          phase == kRaymarchPhaseAo;
@@ -319,7 +352,7 @@ void rmTraverse(inout RaymarchState s, vec3 o, vec3 d, vec3 inv_d, float eps, ve
       if (s.instance == kNoIndex) {
         s.phase = kRaymarchPhaseDone;
       } else {
-        s.phase = kRaymarchPhaseRefine;
+        startRefinement(s);
       }
     } else if (shadow) {
       startShadowOrLater(s, true);
@@ -378,6 +411,14 @@ void rmTraverse(inout RaymarchState s, vec3 o, vec3 d, vec3 inv_d, float eps, ve
   }
 }
 
+// The crossing found at t with the world gradient n there: the outward normal for shadows, AO and
+// light (rmLight turns the output to the camera), then the next phase.
+void rmCrossing(inout RaymarchState s, vec3 n, vec3 d, float t) {
+  float len = length(n);
+  s.normal_depth = vec4(len > 0.0 ? n / len : -d, t);
+  startShadowOrLater(s, false);
+}
+
 // The lighting formula (phase kRaymarchPhaseLight).
 void rmLight(inout RaymarchState s, vec3 l, vec3 d) {
   float ao_count = float(kRaymarchAoSamples);
@@ -427,7 +468,7 @@ void main() {
     s.slot = 0u;
     s.current = kNoIndex;
     s.steps = 0u;
-    s.reserved = 0u;
+    s.best_dist = 0.0;
     s.t = 0.0;
     s.t_end = 0.0;
     s.t_prev = 0.0;
@@ -530,15 +571,15 @@ void main() {
     used += step;
     if (step > kRaymarchStepOverhead) progressed = true;
     if (evaluates && !wait) {
+      float ahead = s.t + max(s.t_end, eps);
+      float root = rootPoint(s);
       vec3 point;
       if (phase == kRaymarchPhasePrimaryMarch) {
         point = o + s.t * d;
-      } else if (phase == kRaymarchPhaseRefine) {
-        point = o + s.best_t * d;
       } else if (phase == kRaymarchPhaseRefineAhead) {
-        point = o + (s.t + max(s.t_end, eps)) * d;
-      } else if (phase == kRaymarchPhaseBisect) {
-        point = o + (0.5 * (s.t_prev + s.t)) * d;
+        point = o + ahead * d;
+      } else if (phase == kRaymarchPhaseRoot) {
+        point = o + root * d;
       } else if (phase == kRaymarchPhaseNormal) {
         point = o + s.t * d;
       } else if (phase == kRaymarchPhaseShadowMarch) {
@@ -557,10 +598,14 @@ void main() {
       float F = rmEvaluateRange(instances[which].element_offset,
                                       instances[which].element_count, frame, g);
       float dist = F * scales.y;
+      float tolerance = kRaymarchRootTolerance * eps;
+      bool crossing = false;
+      float crossing_t = 0.0;
       if (phase == kRaymarchPhasePrimaryMarch) {
         if (dist <= eps) {
           s.best_t = s.t;
           s.best_prev = s.t_prev;
+          s.best_dist = dist;
           s.instance = s.current;
           s.phase = kRaymarchPhasePrimary;
         } else {
@@ -569,32 +614,19 @@ void main() {
           s.steps += 1u;
           if (s.t > s.t_end || s.steps >= pc.max_steps) s.phase = kRaymarchPhasePrimary;
         }
-      } else if (phase == kRaymarchPhaseRefine) {
-        if (F <= 0.0) {
-          if (s.best_prev < s.best_t) {
-            s.t_prev = s.best_prev;
-            s.t = s.best_t;
-            s.steps = 0u;
-            s.phase = kRaymarchPhaseBisect;
-          } else {
-            s.t = s.best_t;
-            s.phase = kRaymarchPhaseNormal;
-          }
-        } else {
-          s.t = s.best_t;
-          s.t_end = dist;
-          s.steps = 0u;
-          s.phase = kRaymarchPhaseRefineAhead;
-        }
       } else if (phase == kRaymarchPhaseRefineAhead) {
-        float next = s.t + max(s.t_end, eps);
-        if (F <= 0.0) {
+        if (abs(dist) <= tolerance) {
+          crossing = true;
+          crossing_t = ahead;
+        } else if (F <= 0.0) {
           s.t_prev = s.t;
-          s.t = next;
+          s.t = ahead;
+          s.best_prev = dist;
           s.steps = 0u;
-          s.phase = kRaymarchPhaseBisect;
+          s.slot = 0u;
+          s.phase = kRaymarchPhaseRoot;
         } else {
-          s.t = next;
+          s.t = ahead;
           s.t_end = dist;
           s.steps += 1u;
           if (s.steps >= kRaymarchRefineSteps) {
@@ -602,25 +634,25 @@ void main() {
             s.phase = kRaymarchPhaseNormal;
           }
         }
-      } else if (phase == kRaymarchPhaseBisect) {
-        float m = 0.5 * (s.t_prev + s.t);
-        if (F <= 0.0) {
-          s.t = m;
-        } else {
-          s.t_prev = m;
-        }
+      } else if (phase == kRaymarchPhaseRoot) {
         s.steps += 1u;
-        if (s.steps >= kRaymarchBisectionSteps) {
-          s.t = 0.5 * (s.t_prev + s.t);
-          s.phase = kRaymarchPhaseNormal;
+        if (abs(dist) <= tolerance || s.steps >= kRaymarchRootSteps) {
+          crossing = true;
+          crossing_t = root;
+        } else if (F <= 0.0) {
+          s.t = root;
+          s.best_prev = dist;
+          if (s.slot == 2u) s.t_end *= 0.5;
+          s.slot = 2u;
+        } else {
+          s.t_prev = root;
+          s.t_end = dist;
+          if (s.slot == 1u) s.best_prev *= 0.5;
+          s.slot = 1u;
         }
       } else if (phase == kRaymarchPhaseNormal) {
-        vec3 n = g.x * m0.xyz + g.y * m1.xyz + g.z * m2.xyz;
-        float len = length(n);
-        // The outward normal for shadows, AO and light; rmLight turns the output to the camera.
-        n = len > 0.0 ? n / len : -d;
-        s.normal_depth = vec4(n, s.t);
-        startShadowOrLater(s, false);
+        crossing = true;
+        crossing_t = s.t;
       } else if (phase == kRaymarchPhaseShadowMarch) {
         s.shadow = min(s.shadow, pc.forward.w * dist / max(s.t, eps));
         if (dist <= eps || s.shadow <= 0.0) {
@@ -637,6 +669,9 @@ void main() {
         float ad = glen > 0.0 ? F * scales.x / glen : dist;
         s.dmin = min(s.dmin, ad);
         s.phase = kRaymarchPhaseAo;
+      }
+      if (crossing) {
+        rmCrossing(s, g.x * m0.xyz + g.y * m1.xyz + g.z * m2.xyz, d, crossing_t);
       }
     }
     if (s.phase == kRaymarchPhaseLight) rmLight(s, l, d);

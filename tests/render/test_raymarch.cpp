@@ -232,7 +232,8 @@ TEST(RayMarchScene, LevelChoice) {
 TEST(RayMarchCpu, BoxMatchesAnalyticDepthAndNormal) {
   // A box seen obliquely: every pixel whose analytic ray hits the box away from its edges (the
   // entry point more than 2% of the size from the entry face's border) must hit at the analytic
-  // depth (within 2e-4: the bisection brackets the crossing to far less) with the face normal
+  // depth (within 2e-5: the regula falsi stops where |d| <= eps / 256, about 3e-7 here, so
+  // the depth error is that over the cosine of incidence plus float rounding) with the face normal
   // (within 0.5 degree); every ray that misses the grown bounds must miss.
   const glm::dvec3 h(0.3, 0.2, 0.25);
   const RenderScene rs = build(sceneOf(Primitive::box(Frame{}, h)));
@@ -256,7 +257,7 @@ TEST(RayMarchCpu, BoxMatchesAnalyticDepthAndNormal) {
       if (!interior) continue;
       ++checked;
       ASSERT_EQ(b.instance[i], 0u) << x << "," << y;
-      EXPECT_NEAR(b.depth[i], t, 2e-4) << x << "," << y;
+      EXPECT_NEAR(b.depth[i], t, 2e-5) << x << "," << y;
       EXPECT_LT(angleDegrees(glm::dvec3(b.normal[i]), n), 0.5) << x << "," << y;
     }
   }
@@ -266,7 +267,8 @@ TEST(RayMarchCpu, BoxMatchesAnalyticDepthAndNormal) {
 TEST(RayMarchCpu, CylinderMatchesAnalyticDepthAndNormal) {
   // A cylinder (radius 0.25, half height 0.4) with its axis along world y, seen from the front:
   // on its lateral face, the analytic hit of x^2 + z^2 = r^2 and the radial normal (x, 0, z) / r.
-  // Checked where the hit is within the height (|y| < 0.9 hz) and not grazing (n . -d > 0.3).
+  // Checked where the hit is within the height (|y| < 0.9 hz) and not grazing (n . -d > 0.3);
+  // the depth within 2e-5 (the regula falsi's tolerance over the cosine, see the box test).
   Frame f;
   f.axes = rotationAbout({1, 0, 0}, -90.0);  // local z -> world y
   const double r = 0.25, hz = 0.4;
@@ -291,7 +293,7 @@ TEST(RayMarchCpu, CylinderMatchesAnalyticDepthAndNormal) {
       ++checked;
       const std::size_t i = static_cast<std::size_t>(y) * o.width + x;
       ASSERT_EQ(b.instance[i], 0u) << x << "," << y;
-      EXPECT_NEAR(b.depth[i], t, 2e-4) << x << "," << y;
+      EXPECT_NEAR(b.depth[i], t, 2e-5) << x << "," << y;
       EXPECT_LT(angleDegrees(glm::dvec3(b.normal[i]), n), 0.5) << x << "," << y;
     }
   }

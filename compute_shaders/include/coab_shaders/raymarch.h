@@ -94,21 +94,24 @@ COAB_CONST uint kRaymarchListCount = kRaymarchMaxBatch;
 // Phases of a pixel's march, in order.
 COAB_CONST uint kRaymarchPhasePrimary = 0u;       // BVH traversal of the primary ray
 COAB_CONST uint kRaymarchPhasePrimaryMarch = 1u;  // sphere tracing one instance
-COAB_CONST uint kRaymarchPhaseRefine = 2u;        // F at the hit, choose the bracket
-COAB_CONST uint kRaymarchPhaseRefineAhead = 3u;   // steps of max(d, eps) past the hit
-COAB_CONST uint kRaymarchPhaseBisect = 4u;        // bisection of the bracket
-COAB_CONST uint kRaymarchPhaseNormal = 5u;        // gradient at the crossing
-COAB_CONST uint kRaymarchPhaseShadow = 6u;        // BVH traversal of the shadow ray
-COAB_CONST uint kRaymarchPhaseShadowMarch = 7u;   // penumbra march through one instance
-COAB_CONST uint kRaymarchPhaseAo = 8u;            // BVH query around one AO sample point
-COAB_CONST uint kRaymarchPhaseAoEval = 9u;        // distance to one instance at the sample point
-COAB_CONST uint kRaymarchPhaseLight = 10u;        // the lighting formula
-COAB_CONST uint kRaymarchPhaseDone = 11u;
+COAB_CONST uint kRaymarchPhaseRefineAhead = 2u;   // steps of max(d, eps) past the hit
+COAB_CONST uint kRaymarchPhaseRoot = 3u;          // regula falsi (Illinois) on the bracket
+COAB_CONST uint kRaymarchPhaseNormal = 4u;        // gradient at the crossing
+COAB_CONST uint kRaymarchPhaseShadow = 5u;        // BVH traversal of the shadow ray
+COAB_CONST uint kRaymarchPhaseShadowMarch = 6u;   // penumbra march through one instance
+COAB_CONST uint kRaymarchPhaseAo = 7u;            // BVH query around one AO sample point
+COAB_CONST uint kRaymarchPhaseAoEval = 8u;        // distance to one instance at the sample point
+COAB_CONST uint kRaymarchPhaseLight = 9u;         // the lighting formula
+COAB_CONST uint kRaymarchPhaseDone = 10u;
 
 // Refinement: at most this many steps of max(d, eps) past the hit looking for F <= 0.
 COAB_CONST uint kRaymarchRefineSteps = 16u;
-// Refinement: bisection steps on the bracket of the crossing.
-COAB_CONST uint kRaymarchBisectionSteps = 16u;
+// Refinement: at most this many regula falsi steps on the bracket of the crossing.
+COAB_CONST uint kRaymarchRootSteps = 8u;
+// Refinement: a regula falsi point whose distance bound |d| is at most this fraction of eps is
+// the crossing (at 1/256 of eps = 1e-4 of the scene diagonal, 4e-7 of the diagonal: a few float
+// ulps of a depth of one diagonal, so the search stops where float evaluation noise begins).
+COAB_CONST float kRaymarchRootTolerance = 0.00390625;
 // Ambient occlusion samples along the normal.
 COAB_CONST uint kRaymarchAoSamples = 5u;
 
@@ -161,16 +164,20 @@ struct RaymarchState {
   float light;
   uint instance;  // hit instance (RaymarchInstance index during the march; scene index at the end)
   uint phase;
-  uint node;     // BVH cursor: node
-  uint slot;     // BVH cursor: 0 = test the node, k >= 1 = test the leaf's instance k - 1
-  uint current;  // the instance being marched or evaluated
-  uint steps;    // steps of the current march / bisection steps / AO sample index
-  uint reserved;
-  float t;          // march parameter / bisection upper end
-  float t_end;      // end of the current instance's interval
-  float t_prev;     // the previous march point / bisection lower end
+  uint node;        // BVH cursor: node
+  uint slot;        // BVH cursor: 0 = test the node, k >= 1 = test the leaf's instance k - 1
+  uint current;     // the instance being marched or evaluated
+  uint steps;       // steps of the current march / of the refinement / AO sample index
+  float best_dist;  // the distance bound d = F S / L_G at best_t
+  // Refinement (kRaymarchPhaseRefineAhead, kRaymarchPhaseRoot) reuses the primary march's
+  // fields: the bracket [t_prev, t] of the crossing with d(t_prev) > 0 >= d(t) in t_end and
+  // best_prev (RefineAhead: t_end holds d(t)), and `slot` the end the last regula falsi step
+  // replaced (0 none, 1 the lower, 2 the upper: Illinois halves the other end's d after two).
+  float t;          // march parameter / bracket upper end
+  float t_end;      // end of the current instance's interval / d at the bracket's lower end
+  float t_prev;     // the previous march point / bracket lower end
   float best_t;     // the closest hit so far (primary), +infinity before
-  float best_prev;  // the march point before the closest hit
+  float best_prev;  // the march point before the closest hit / d at the bracket's upper end
   float shadow;     // the penumbra term (1 = lit)
   float occlusion;  // sum of the AO samples' occlusion
   float dmin;       // the current AO sample's distance

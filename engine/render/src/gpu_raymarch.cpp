@@ -37,8 +37,9 @@ std::uint64_t workBound(const detail::PackedScene& scene, const MarchOptions& op
   const std::uint64_t eval = std::uint64_t{scene.max_cost} + 1;
   const std::uint64_t traversal = 2 * (nodes + instances) + 2;
   const std::uint64_t traversals = 2 + sh::kRaymarchAoSamples;
-  const std::uint64_t evals = 2 * instances * static_cast<std::uint64_t>(options.max_steps) + 3 +
-                              sh::kRaymarchBisectionSteps + sh::kRaymarchAoSamples * instances;
+  const std::uint64_t evals = 2 * instances * static_cast<std::uint64_t>(options.max_steps) +
+                              sh::kRaymarchRefineSteps + sh::kRaymarchRootSteps + 1 +
+                              sh::kRaymarchAoSamples * instances;
   return traversals * traversal + evals * eval + 8;
 }
 

@@ -550,6 +550,36 @@ void startShadowOrLater(sh::RaymarchState& s, const sh::RaymarchPush& p, bool af
   s.phase = sh::kRaymarchPhaseLight;
 }
 
+// Where a pixel goes once the walk of its primary ray is over with a hit: no evaluation, the
+// march kept d at the hit (best_dist). F <= 0 there: the crossing lies in the last march step,
+// from best_prev (where d was the step, best_t - best_prev > 0) to best_t; F > 0: steps ahead
+// look for F <= 0; no step before the hit (the ray started within eps): the hit itself.
+void startRefinement(sh::RaymarchState& s) {
+  s.steps = 0;
+  s.slot = 0;
+  s.t = s.best_t;
+  if (s.best_dist > 0.0f) {
+    s.t_end = s.best_dist;
+    s.phase = sh::kRaymarchPhaseRefineAhead;
+  } else if (s.best_prev < s.best_t) {
+    s.t_prev = s.best_prev;
+    s.t_end = s.best_t - s.best_prev;
+    s.best_prev = s.best_dist;
+    s.phase = sh::kRaymarchPhaseRoot;
+  } else {
+    s.phase = sh::kRaymarchPhaseNormal;
+  }
+}
+
+// The regula falsi point of the bracket [t_prev, t] with d = t_end > 0 at t_prev and
+// d = best_prev <= 0 at t (raymarch.h), kept within the bracket.
+float rootPoint(const sh::RaymarchState& s) {
+  const float denom = s.t_end - s.best_prev;
+  const float m =
+      denom > 0.0f ? s.t_prev + (s.t - s.t_prev) * (s.t_end / denom) : 0.5f * (s.t_prev + s.t);
+  return std::min(std::max(m, s.t_prev), s.t);
+}
+
 }  // namespace
 
 bool marchPixel(const PackedScene& scene, const sh::RaymarchPush& p, const ShadingOptions& shading,
@@ -593,7 +623,7 @@ bool marchPixel(const PackedScene& scene, const sh::RaymarchPush& p, const Shadi
           if (s.instance == sh::kNoIndex) {
             s.phase = sh::kRaymarchPhaseDone;
           } else {
-            s.phase = sh::kRaymarchPhaseRefine;
+            startRefinement(s);
           }
         } else if (shadow) {
           startShadowOrLater(s, p, true);
@@ -677,15 +707,15 @@ bool marchPixel(const PackedScene& scene, const sh::RaymarchPush& p, const Shadi
     const sh::RaymarchInstance& inst = scene.instances[which];
     if (used + inst.cost > budget) return false;
     used += inst.cost;
+    const float ahead = s.t + std::max(s.t_end, eps);
+    const float root = rootPoint(s);
     vec3 point;
     if (phase == sh::kRaymarchPhasePrimaryMarch) {
       point = o + s.t * d;
-    } else if (phase == sh::kRaymarchPhaseRefine) {
-      point = o + s.best_t * d;
     } else if (phase == sh::kRaymarchPhaseRefineAhead) {
-      point = o + (s.t + std::max(s.t_end, eps)) * d;
-    } else if (phase == sh::kRaymarchPhaseBisect) {
-      point = o + (0.5f * (s.t_prev + s.t)) * d;
+      point = o + ahead * d;
+    } else if (phase == sh::kRaymarchPhaseRoot) {
+      point = o + root * d;
     } else if (phase == sh::kRaymarchPhaseNormal) {
       point = o + s.t * d;
     } else if (phase == sh::kRaymarchPhaseShadowMarch) {
@@ -701,10 +731,16 @@ bool marchPixel(const PackedScene& scene, const sh::RaymarchPush& p, const Shadi
     const float F =
         evaluatePacked(scene.elements.data() + inst.element_offset, inst.element_count, frame, g);
     const float dist = F * inst.scales.y;
+    // The refinement ends at the crossing: a point whose |d| is within the root tolerance, or
+    // where it gives up; the gradient there gives the normal.
+    const float tolerance = sh::kRaymarchRootTolerance * eps;
+    bool crossing = false;
+    float crossing_t = 0.0f;
     if (phase == sh::kRaymarchPhasePrimaryMarch) {
       if (dist <= eps) {
         s.best_t = s.t;
         s.best_prev = s.t_prev;
+        s.best_dist = dist;
         s.instance = s.current;
         s.phase = sh::kRaymarchPhasePrimary;
       } else {
@@ -713,60 +749,48 @@ bool marchPixel(const PackedScene& scene, const sh::RaymarchPush& p, const Shadi
         s.steps += 1u;
         if (s.t > s.t_end || s.steps >= p.max_steps) s.phase = sh::kRaymarchPhasePrimary;
       }
-    } else if (phase == sh::kRaymarchPhaseRefine) {
-      if (F <= 0.0f) {
-        if (s.best_prev < s.best_t) {
-          s.t_prev = s.best_prev;
-          s.t = s.best_t;
-          s.steps = 0;
-          s.phase = sh::kRaymarchPhaseBisect;
-        } else {
-          s.t = s.best_t;
-          s.phase = sh::kRaymarchPhaseNormal;
-        }
-      } else {
-        s.t = s.best_t;
-        s.t_end = dist;
-        s.steps = 0;
-        s.phase = sh::kRaymarchPhaseRefineAhead;
-      }
     } else if (phase == sh::kRaymarchPhaseRefineAhead) {
-      const float next = s.t + std::max(s.t_end, eps);
-      if (F <= 0.0f) {
+      if (std::abs(dist) <= tolerance) {
+        crossing = true;
+        crossing_t = ahead;
+      } else if (F <= 0.0f) {
+        // The bracket [t, ahead]; t_end keeps d at t.
         s.t_prev = s.t;
-        s.t = next;
+        s.t = ahead;
+        s.best_prev = dist;
         s.steps = 0;
-        s.phase = sh::kRaymarchPhaseBisect;
+        s.slot = 0;
+        s.phase = sh::kRaymarchPhaseRoot;
       } else {
-        s.t = next;
+        s.t = ahead;
         s.t_end = dist;
         s.steps += 1u;
         if (s.steps >= sh::kRaymarchRefineSteps) {
+          // No crossing ahead (a grazing near miss): the hit itself.
           s.t = s.best_t;
           s.phase = sh::kRaymarchPhaseNormal;
         }
       }
-    } else if (phase == sh::kRaymarchPhaseBisect) {
-      const float m = 0.5f * (s.t_prev + s.t);
-      if (F <= 0.0f) {
-        s.t = m;
-      } else {
-        s.t_prev = m;
-      }
+    } else if (phase == sh::kRaymarchPhaseRoot) {
       s.steps += 1u;
-      if (s.steps >= sh::kRaymarchBisectionSteps) {
-        s.t = 0.5f * (s.t_prev + s.t);
-        s.phase = sh::kRaymarchPhaseNormal;
+      if (std::abs(dist) <= tolerance || s.steps >= sh::kRaymarchRootSteps) {
+        crossing = true;
+        crossing_t = root;
+      } else if (F <= 0.0f) {
+        // The upper end moves; Illinois: when it moves twice in a row, the lower end's d halves.
+        s.t = root;
+        s.best_prev = dist;
+        if (s.slot == 2u) s.t_end *= 0.5f;
+        s.slot = 2u;
+      } else {
+        s.t_prev = root;
+        s.t_end = dist;
+        if (s.slot == 1u) s.best_prev *= 0.5f;
+        s.slot = 1u;
       }
     } else if (phase == sh::kRaymarchPhaseNormal) {
-      vec3 n = g.x * xyz(inst.m0) + g.y * xyz(inst.m1) + g.z * xyz(inst.m2);
-      const float len = length3(n);
-      // The outward normal: shadows, AO and light start from it (a normal flipped toward the
-      // camera points into the solid at a grazing hit on a silhouette); the output faces the
-      // camera (phase kRaymarchPhaseLight).
-      n = len > 0.0f ? n / len : -d;
-      s.normal_depth = glm::vec4(n, s.t);
-      startShadowOrLater(s, p, false);
+      crossing = true;
+      crossing_t = s.t;
     } else if (phase == sh::kRaymarchPhaseShadowMarch) {
       s.shadow = std::min(s.shadow, p.forward.w * dist / std::max(s.t, eps));
       if (dist <= eps || s.shadow <= 0.0f) {
@@ -784,6 +808,16 @@ bool marchPixel(const PackedScene& scene, const sh::RaymarchPush& p, const Shadi
       const float ad = glen > 0.0f ? F * inst.scales.x / glen : dist;
       s.dmin = std::min(s.dmin, ad);
       s.phase = sh::kRaymarchPhaseAo;
+    }
+    if (crossing) {
+      vec3 n = g.x * xyz(inst.m0) + g.y * xyz(inst.m1) + g.z * xyz(inst.m2);
+      const float len = length3(n);
+      // The outward normal: shadows, AO and light start from it (a normal flipped toward the
+      // camera points into the solid at a grazing hit on a silhouette); the output faces the
+      // camera (phase kRaymarchPhaseLight).
+      n = len > 0.0f ? n / len : -d;
+      s.normal_depth = glm::vec4(n, crossing_t);
+      startShadowOrLater(s, p, false);
     }
   }
   return true;

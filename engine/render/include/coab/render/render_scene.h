@@ -79,11 +79,15 @@ Result<RenderScene> buildRenderScene(const implicit::Scene& scene, const LevelCh
 //     instance's surface, so no surface is stepped over), a hit where d <= eps (eps =
 //     hit_epsilon * the scene diagonal), a miss past the interval or after max_steps steps. The
 //     closest hit over all instances wins (the first crossing of the union of the instances).
-//  2. Refinement at the crossing: if F <= 0 at the hit, bisection (16 steps) on the sign of F
-//     between the previous march point and the hit; else up to 16 further steps of max(d, eps)
-//     until F <= 0, then bisection on the last step; else (a grazing near miss) the hit itself.
-//     depth = the crossing's t, to about 1e-5 of the step; d <= eps alone would leave an error
-//     of eps / cos(incidence).
+//  2. Refinement at the crossing, from d at the hit (kept by the march, so no evaluation): if
+//     F <= 0 there, the crossing is bracketed by the previous march point and the hit; else up
+//     to 16 further steps of max(d, eps) until F <= 0 bracket it (none: a grazing near miss, the
+//     hit itself). Regula falsi with the Illinois rule (the end kept twice in a row has its d
+//     halved) on the bracket, at most 8 steps, stops at the first point with |d| <= eps / 256:
+//     the crossing, whose evaluation also gives the normal. depth = the crossing's t; d <= eps
+//     alone would leave an error of eps / cos(incidence). (16 bisection steps did the same with
+//     about four times the evaluations: a face is affine along the ray, where one regula falsi
+//     step lands on the crossing.)
 //  3. Normal n: the gradient of F at the crossing mapped to the world (R grad), normalized
 //     (-ray direction where the gradient vanishes): the outward normal, which steps 4-6 use. The
 //     output normal is n flipped to face the camera. (Steps 4-6 used the flipped normal at
