@@ -71,6 +71,7 @@
 #include <nlohmann/json.hpp>
 
 #include "coab/abstraction/scoring.h"
+#include "coab/abstraction/synthetic_scoring.h"
 #include "coab/coabstraction/entropy.h"
 #include "coab/coabstraction/optimizer.h"
 #include "coab/coabstraction/synthetic_collection.h"
@@ -352,9 +353,7 @@ using implicit::Primitive;
 
 // The chair-like model: seat, back and four legs, as (centre, half extents), in a frame whose
 // bounding box has diagonal 1 (the boxes span [-0.3, 0.3] x [-0.3, 0.3] x [-0.4, 0.45], scaled).
-struct BenchBox {
-  glm::dvec3 center, half;
-};
+using BenchBox = abstraction::SyntheticBox;
 
 std::vector<BenchBox> chairBoxes() {
   std::vector<BenchBox> boxes = {
@@ -380,31 +379,13 @@ std::vector<BenchBox> chairBoxes() {
 
 ScoringPoints benchPoints(int count, Rng& rng) {
   const std::vector<BenchBox> boxes = chairBoxes();
-  std::vector<double> face_area;  // 6 faces per box
-  double total = 0.0;
-  for (const BenchBox& b : boxes) {
-    for (int f = 0; f < 6; ++f) {
-      const int k = f / 2;
-      const double a = 4.0 * b.half[(k + 1) % 3] * b.half[(k + 2) % 3];
-      face_area.push_back(a);
-      total += a;
-    }
-  }
+  const abstraction::BoxSurfaceSampler sampler(boxes);
   ScoringPoints p;
   double impact_sum = 0.0;
   for (int i = 0; i < count; ++i) {
-    double pick = rng.uniform() * total;
-    std::size_t f = 0;
-    while (f + 1 < face_area.size() && pick >= face_area[f])
-      pick -= face_area[f++];
-    const BenchBox& b = boxes[f / 6];
-    const int k = static_cast<int>(f % 6) / 2;
-    glm::dvec3 x;
-    x[k] = (f % 2 == 0 ? 1.0 : -1.0) * b.half[k];
-    x[(k + 1) % 3] = rng.uniform(-1.0, 1.0) * b.half[(k + 1) % 3];
-    x[(k + 2) % 3] = rng.uniform(-1.0, 1.0) * b.half[(k + 2) % 3];
-    p.positions.push_back(b.center + x);
-    p.radius.push_back(rng.uniform() < 0.5 ? 0.05 * 2.0 * glm::length(b.half) : 0.05);
+    std::size_t box = 0;
+    p.positions.push_back(sampler.sample(rng, &box));
+    p.radius.push_back(rng.uniform() < 0.5 ? 0.05 * 2.0 * glm::length(boxes[box].half) : 0.05);
     p.impact.push_back(rng.uniform(0.01, 1.0));
     impact_sum += p.impact.back();
   }
@@ -413,49 +394,13 @@ ScoringPoints benchPoints(int count, Rng& rng) {
   return p;
 }
 
-// A uniformly random rotation (from a uniform unit quaternion, Shoemake 1992).
-implicit::Frame randomFrame(const glm::dvec3& origin, Rng& rng) {
-  const double u1 = rng.uniform(), u2 = rng.uniform() * 2.0 * std::numbers::pi,
-               u3 = rng.uniform() * 2.0 * std::numbers::pi;
-  const double a = std::sqrt(1.0 - u1), b = std::sqrt(u1);
-  const double x = a * std::sin(u2), y = a * std::cos(u2), z = b * std::sin(u3),
-               w = b * std::cos(u3);
-  implicit::Frame f;
-  f.origin = origin;
-  f.axes[0] = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w)};
-  f.axes[1] = {2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w)};
-  f.axes[2] = glm::cross(f.axes[0], f.axes[1]);
-  return implicit::orthonormalized(f);
-}
-
+// Candidates of the four types in turn at random points, sizes in [0.025, 0.4].
 std::vector<Primitive> benchPool(int count, const ScoringPoints& points, Rng& rng) {
   std::vector<Primitive> pool;
   pool.reserve(static_cast<std::size_t>(count));
-  auto size = [&] { return 0.5 * rng.uniform(0.05, 0.8); };  // half of a size in [0.05, 0.8]
-  while (static_cast<int>(pool.size()) < count) {
+  for (int i = 0; i < count; ++i) {
     const glm::dvec3 at = points.positions[rng.below(points.size())];
-    const implicit::Frame f = randomFrame(at, rng);
-    Primitive p;
-    switch (rng.below(4)) {
-      case 0:
-        p = Primitive::box(f, {size(), size(), size()});
-        break;
-      case 1: {
-        const double s = 2.0 * size();
-        const double t0 = rng.uniform() * 2.0 * std::numbers::pi;
-        const double t1 = t0 + rng.uniform(0.5, 2.5), t2 = t1 + rng.uniform(0.5, 2.5);
-        auto corner = [&](double t) { return glm::dvec2(std::cos(t), std::sin(t)) * s * 0.5; };
-        p = Primitive::triangularPrism(f, {corner(t0), corner(t1), corner(t2)}, size());
-        break;
-      }
-      case 2:
-        p = Primitive::cylinder(f, size(), size());
-        break;
-      default:
-        p = Primitive::truncatedCone(f, size(), rng.uniform() < 0.3 ? 0.0 : size(), size());
-        break;
-    }
-    if (implicit::validatePrimitive(p).ok()) pool.push_back(p);
+    pool.push_back(abstraction::randomPrimitive(i % 4, at, 0.025, 0.4, rng));
   }
   return pool;
 }

@@ -278,8 +278,10 @@ TEST(ScoringCpu, BestCandidateTakesTheLargestScoreAndTheLowestIndexOnTies) {
 // --- The internal pieces (scoring_index.h). ---
 
 TEST(ScoringIndex, FastSamplesAreSurfaceSamplesBitForBit) {
-  // surfaceSamplePositions repeats implicit::surfaceSamples' arithmetic without the normals: the
-  // same positions and areas, bit for bit, in the same order.
+  // The scorers' coverage samples come from implicit::surfaceSamplePositions: the samples of
+  // implicit::surfaceSamples without the normals, so the same positions and areas, bit for bit,
+  // in the same order (one sampler serves both; this checks the two sinks and the reused
+  // buffers).
   Rng rng(5);
   std::vector<glm::dvec4> fast;
   std::vector<double> trig;
@@ -287,7 +289,7 @@ TEST(ScoringIndex, FastSamplesAreSurfaceSamplesBitForBit) {
     const Primitive p = randomPrimitive(i % 4, {rng.uniform(-1, 1), 0.3, -0.2}, 1e-3, 0.7, rng);
     for (int n : {8, 64, 333}) {
       const std::vector<implicit::SurfaceSample> ref = implicit::surfaceSamples(p, n);
-      detail::surfaceSamplePositions(p, n, fast, trig);
+      implicit::surfaceSamplePositions(p, n, fast, trig);
       ASSERT_EQ(fast.size(), ref.size()) << "primitive " << i << " n " << n;
       for (std::size_t k = 0; k < ref.size(); ++k) {
         ASSERT_EQ(fast[k].x, ref[k].position.x) << "primitive " << i << " sample " << k;

@@ -16,7 +16,6 @@
 #include <cstring>
 #include <limits>
 #include <new>
-#include <numbers>
 #include <string>
 #include <system_error>
 #include <thread>
@@ -925,163 +924,6 @@ double expUnitInterval(double x) {
   return expUnit(x);
 }
 
-// ---------------------------------------------------------------------------------------------
-// Surface samples: implicit::surfaceSamples (primitive.cpp) without normals, same arithmetic.
-
-namespace {
-
-constexpr double kPi = std::numbers::pi;
-
-struct SampleSink {
-  const implicit::Frame& frame;
-  std::vector<glm::dvec4>& out;
-  void add(const glm::dvec3& local, double area) { out.emplace_back(frame.toWorld(local), area); }
-};
-
-std::pair<int, int> gridShape(int n, double a, double b) {
-  const double ratio = a / b;
-  int nu = std::max(1, static_cast<int>(std::lround(std::sqrt(n * ratio))));
-  int nv = std::max(1, static_cast<int>(std::lround(static_cast<double>(n) / nu)));
-  return {nu, nv};
-}
-
-void sampleRectangle(SampleSink& sink, const glm::dvec3& c, const glm::dvec3& u,
-                     const glm::dvec3& v, double hu, double hv, int n) {
-  const auto [nu, nv] = gridShape(n, hu, hv);
-  const double cell = (2.0 * hu / nu) * (2.0 * hv / nv);
-  for (int j = 0; j < nv; ++j) {
-    for (int i = 0; i < nu; ++i) {
-      const double su = -hu + (i + 0.5) * (2.0 * hu / nu);
-      const double sv = -hv + (j + 0.5) * (2.0 * hv / nv);
-      sink.add(c + su * u + sv * v, cell);
-    }
-  }
-}
-
-void sampleTriangle(SampleSink& sink, const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c,
-                    int n) {
-  const int m = std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(n)))));
-  const double area = 0.5 * glm::length(glm::cross(b - a, c - a));
-  const double cell = area / (static_cast<double>(m) * m);
-  const glm::dvec3 eu = (b - a) / static_cast<double>(m);
-  const glm::dvec3 ev = (c - a) / static_cast<double>(m);
-  for (int j = 0; j < m; ++j) {
-    for (int i = 0; i + j < m; ++i) {
-      const glm::dvec3 p = a + static_cast<double>(i) * eu + static_cast<double>(j) * ev;
-      sink.add(p + (eu + ev) / 3.0, cell);
-      if (i + j + 1 < m) sink.add(p + (2.0 * eu + 2.0 * ev) / 3.0, cell);
-    }
-  }
-}
-
-void sampleDisk(SampleSink& sink, double r, double z, int n) {
-  if (r <= 0.0) return;
-  const int m = std::max(1, static_cast<int>(std::lround(std::sqrt(n / 3.0))));
-  for (int j = 0; j < m; ++j) {
-    const double r0 = r * static_cast<double>(j) / m;
-    const double r1 = r * static_cast<double>(j + 1) / m;
-    const int sectors = 3 * (2 * j + 1);
-    const double ring_area = kPi * (r1 * r1 - r0 * r0);
-    const double rs = std::sqrt(0.5 * (r0 * r0 + r1 * r1));
-    for (int k = 0; k < sectors; ++k) {
-      const double phi = 2.0 * kPi * (k + 0.5) / sectors;
-      sink.add({rs * std::cos(phi), rs * std::sin(phi), z}, ring_area / sectors);
-    }
-  }
-}
-
-void sampleLateral(SampleSink& sink, double r0, double r1, double hz, int n,
-                   std::vector<double>& trig) {
-  const double slant = std::hypot(r1 - r0, 2.0 * hz);
-  const double mean_circumference = kPi * (r0 + r1);
-  const auto [nphi, nz] = gridShape(n, mean_circumference, slant);
-  trig.resize(2 * static_cast<std::size_t>(nphi));
-  for (int i = 0; i < nphi; ++i) {
-    const double phi = 2.0 * kPi * (i + 0.5) / nphi;
-    trig[2 * static_cast<std::size_t>(i)] = std::cos(phi);
-    trig[2 * static_cast<std::size_t>(i) + 1] = std::sin(phi);
-  }
-  for (int j = 0; j < nz; ++j) {
-    const double ta = static_cast<double>(j) / nz;
-    const double tb = static_cast<double>(j + 1) / nz;
-    const double ra = r0 + (r1 - r0) * ta;
-    const double rb = r0 + (r1 - r0) * tb;
-    const double band_area = kPi * (ra + rb) * slant / nz;
-    const double tm = 0.5 * (ta + tb);
-    const double rm = r0 + (r1 - r0) * tm;
-    const double zm = -hz + 2.0 * hz * tm;
-    for (int i = 0; i < nphi; ++i) {
-      const double c = trig[2 * static_cast<std::size_t>(i)];
-      const double s = trig[2 * static_cast<std::size_t>(i) + 1];
-      sink.add({rm * c, rm * s, zm}, band_area / nphi);
-    }
-  }
-}
-
-double lateralArea(double r0, double r1, double hz) {
-  return kPi * (r0 + r1) * std::hypot(r1 - r0, 2.0 * hz);
-}
-
-}  // namespace
-
-void surfaceSamplePositions(const Primitive& p, int target_count, std::vector<glm::dvec4>& out,
-                            std::vector<double>& trig) {
-  out.clear();
-  const int faces = implicit::faceCount(p.type);
-  const int n = std::clamp(target_count, faces, 1000000);
-  const double total = implicit::surfaceArea(p);
-  auto share = [&](double face_area) {
-    return std::max(1, static_cast<int>(std::lround(n * face_area / total)));
-  };
-  SampleSink sink{p.frame, out};
-  const double hz = p.halfHeight();
-  switch (p.type) {
-    case PrimitiveType::kBox: {
-      const glm::dvec3 h = p.halfExtents();
-      for (int face = 0; face < 6; ++face) {
-        const int k = face / 2;
-        const double sign = face % 2 == 0 ? 1.0 : -1.0;
-        glm::dvec3 nrm(0.0), u(0.0), v(0.0);
-        nrm[k] = sign;
-        u[(k + 1) % 3] = 1.0;
-        v[(k + 2) % 3] = sign;
-        const double hu = h[(k + 1) % 3];
-        const double hv = h[(k + 2) % 3];
-        sampleRectangle(sink, nrm * h[k], u, v, hu, hv, share(4.0 * hu * hv));
-      }
-      break;
-    }
-    case PrimitiveType::kTriangularPrism: {
-      for (int i = 0; i < 3; ++i) {
-        const glm::dvec2 a = p.corner(i);
-        const glm::dvec2 b = p.corner((i + 1) % 3);
-        const double len = glm::length(b - a);
-        const glm::dvec2 e = (b - a) / len;
-        const glm::dvec2 mid = 0.5 * (a + b);
-        sampleRectangle(sink, {mid.x, mid.y, 0.0}, {e.x, e.y, 0.0}, {0.0, 0.0, 1.0}, 0.5 * len, hz,
-                        share(len * 2.0 * hz));
-      }
-      const glm::dvec2 c0 = p.corner(0), c1 = p.corner(1), c2 = p.corner(2);
-      const glm::dvec2 e1 = c1 - c0, e2 = c2 - c0;
-      const double area = 0.5 * (e1.x * e2.y - e1.y * e2.x);
-      const glm::dvec3 a(c0, hz), b(c1, hz), c(c2, hz);
-      sampleTriangle(sink, a, b, c, share(area));
-      const glm::dvec3 z(0.0, 0.0, 2.0 * hz);
-      sampleTriangle(sink, a - z, c - z, b - z, share(area));
-      break;
-    }
-    case PrimitiveType::kCylinder:
-    case PrimitiveType::kTruncatedCone: {
-      const double r0 = p.radiusBottom();
-      const double r1 = p.radiusTop();
-      sampleLateral(sink, r0, r1, hz, share(lateralArea(r0, r1, hz)), trig);
-      if (r1 > 0.0) sampleDisk(sink, r1, hz, share(kPi * r1 * r1));
-      if (r0 > 0.0) sampleDisk(sink, r0, -hz, share(kPi * r0 * r0));
-      break;
-    }
-  }
-}
-
 }  // namespace detail
 
 // -----------------------------------------------------------------------------------------------
@@ -1102,7 +944,7 @@ CandidateScore scoreOne(const PointBins& bins, const CoverageGrid& grid, const P
   const detail::PreparedPrimitive prepared = detail::prepare(p);
   CandidateScore out;
   out.alpha_sum = detail::alphaSum(bins, prepared, options.culling);
-  detail::surfaceSamplePositions(p, options.coverage_samples, scratch.samples, scratch.trig);
+  implicit::surfaceSamplePositions(p, options.coverage_samples, scratch.samples, scratch.trig);
   double total = 0.0, covered = 0.0, sure = 0.0, possible = 0.0;
   for (const glm::dvec4& s : scratch.samples) {
     const double a = s.w;

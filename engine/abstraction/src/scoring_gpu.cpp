@@ -296,7 +296,7 @@ class GpuScorer final : public CandidateScorer {
         const std::size_t end = n * static_cast<std::size_t>(w + 1) / workers;
         for (std::size_t i = begin; i < end; ++i) {
           packed[i] = packCandidate(candidates[i], points_abs_);
-          detail::surfaceSamplePositions(candidates[i], options_.coverage_samples, samples, trig);
+          implicit::surfaceSamplePositions(candidates[i], options_.coverage_samples, samples, trig);
           counts[i] = static_cast<std::uint32_t>(samples.size());
           for (const glm::dvec4& s : samples)
             parts[static_cast<std::size_t>(w)].push_back(v4(glm::dvec3(s), s.w));

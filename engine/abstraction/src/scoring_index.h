@@ -24,9 +24,6 @@
 //    sqrt(x^2 + y^2) (about 20 times faster here), divisions by fixed lengths by products with
 //    their reciprocals, and square roots that would be squared again are left out; tests check
 //    that the two agree to 1e-14 of the primitive's size.
-//  - surfaceSamplePositions(): implicit::surfaceSamples without normals or faces, into a reused
-//    buffer, with the same arithmetic: tests check that its positions and areas are bit for bit
-//    those of surfaceSamples.
 #pragma once
 
 #include <cmath>
@@ -162,10 +159,5 @@ double alphaSum(const PointBins& bins, const PreparedPrimitive& p, bool cull = t
 // exp(x) for x in [-1, 0]: e^-1/2 times the degree-15 Taylor polynomial of exp(x + 1/2), within
 // 3 ulp of the exact value. Deterministic and the same on every instruction set.
 double expUnitInterval(double x);
-
-// Surface samples of implicit::surfaceSamples(p, target): xyz = world position, w = area.
-// `out` is cleared first. `trig` is scratch.
-void surfaceSamplePositions(const implicit::Primitive& p, int target, std::vector<glm::dvec4>& out,
-                            std::vector<double>& trig);
 
 }  // namespace coab::abstraction::detail

@@ -64,10 +64,24 @@ double extrude(double d2, double z, double hz) {
   return std::min(std::max(wx, wy), 0.0) + outside;
 }
 
-void addSample(std::vector<SurfaceSample>& out, const Frame& frame, const glm::dvec3& local_pos,
-               const glm::dvec3& local_normal, double area, int face) {
-  out.push_back({frame.toWorld(local_pos), frame.directionToWorld(local_normal), area, face});
-}
+// Where the samplers below put their samples (local position, local outward normal, area, face):
+// the full samples of surfaceSamples, or the positions of surfaceSamplePositions. One sampler
+// serves both, so the two sets are the same samples in the same order, bit for bit.
+struct FullSink {
+  const Frame& frame;
+  std::vector<SurfaceSample>& out;
+  void add(const glm::dvec3& local_pos, const glm::dvec3& local_normal, double area, int face) {
+    out.push_back({frame.toWorld(local_pos), frame.directionToWorld(local_normal), area, face});
+  }
+};
+
+struct PositionSink {
+  const Frame& frame;
+  std::vector<glm::dvec4>& out;
+  void add(const glm::dvec3& local_pos, const glm::dvec3&, double area, int) {
+    out.emplace_back(frame.toWorld(local_pos), area);
+  }
+};
 
 // Splits `n` samples over a rectangle of sides a (along u) x b (along v) into a grid of square-ish
 // cells; returns (nu, nv) with nu * nv >= 1.
@@ -79,24 +93,24 @@ std::pair<int, int> gridShape(int n, double a, double b) {
 }
 
 // Rectangle centred at `c` with unit axes u, v, half sides hu, hv, normal `normal`.
-void sampleRectangle(std::vector<SurfaceSample>& out, const Frame& frame, const glm::dvec3& c,
-                     const glm::dvec3& u, const glm::dvec3& v, double hu, double hv,
-                     const glm::dvec3& normal, int n, int face) {
+template <typename Sink>
+void sampleRectangle(Sink& sink, const glm::dvec3& c, const glm::dvec3& u, const glm::dvec3& v,
+                     double hu, double hv, const glm::dvec3& normal, int n, int face) {
   const auto [nu, nv] = gridShape(n, hu, hv);
   const double cell = (2.0 * hu / nu) * (2.0 * hv / nv);
   for (int j = 0; j < nv; ++j) {
     for (int i = 0; i < nu; ++i) {
       const double su = -hu + (i + 0.5) * (2.0 * hu / nu);
       const double sv = -hv + (j + 0.5) * (2.0 * hv / nv);
-      addSample(out, frame, c + su * u + sv * v, normal, cell, face);
+      sink.add(c + su * u + sv * v, normal, cell, face);
     }
   }
 }
 
 // Triangle (3D corners) cut into m^2 congruent sub-triangles; one sample at each centroid.
-void sampleTriangle(std::vector<SurfaceSample>& out, const Frame& frame, const glm::dvec3& a,
-                    const glm::dvec3& b, const glm::dvec3& c, const glm::dvec3& normal, int n,
-                    int face) {
+template <typename Sink>
+void sampleTriangle(Sink& sink, const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c,
+                    const glm::dvec3& normal, int n, int face) {
   const int m = std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(n)))));
   const double area = 0.5 * glm::length(glm::cross(b - a, c - a));
   const double cell = area / (static_cast<double>(m) * m);
@@ -106,17 +120,17 @@ void sampleTriangle(std::vector<SurfaceSample>& out, const Frame& frame, const g
     for (int i = 0; i + j < m; ++i) {
       const glm::dvec3 p = a + static_cast<double>(i) * eu + static_cast<double>(j) * ev;
       // "Upward" sub-triangle (p, p + eu, p + ev).
-      addSample(out, frame, p + (eu + ev) / 3.0, normal, cell, face);
+      sink.add(p + (eu + ev) / 3.0, normal, cell, face);
       // "Downward" sub-triangle (p + eu, p + eu + ev, p + ev), when inside.
-      if (i + j + 1 < m) addSample(out, frame, p + (2.0 * eu + 2.0 * ev) / 3.0, normal, cell, face);
+      if (i + j + 1 < m) sink.add(p + (2.0 * eu + 2.0 * ev) / 3.0, normal, cell, face);
     }
   }
 }
 
 // Disk of radius r at height z with normal `normal` (+z or -z): m equal-area rings, ring j cut
 // into 3 (2j + 1) sectors (cells of about equal area and near-square shape).
-void sampleDisk(std::vector<SurfaceSample>& out, const Frame& frame, double r, double z,
-                const glm::dvec3& normal, int n, int face) {
+template <typename Sink>
+void sampleDisk(Sink& sink, double r, double z, const glm::dvec3& normal, int n, int face) {
   if (r <= 0.0) return;
   const int m = std::max(1, static_cast<int>(std::lround(std::sqrt(n / 3.0))));
   for (int j = 0; j < m; ++j) {
@@ -127,22 +141,29 @@ void sampleDisk(std::vector<SurfaceSample>& out, const Frame& frame, double r, d
     const double rs = std::sqrt(0.5 * (r0 * r0 + r1 * r1));  // splits the ring's area in half
     for (int k = 0; k < sectors; ++k) {
       const double phi = 2.0 * kPi * (k + 0.5) / sectors;
-      addSample(out, frame, {rs * std::cos(phi), rs * std::sin(phi), z}, normal,
-                ring_area / sectors, face);
+      sink.add({rs * std::cos(phi), rs * std::sin(phi), z}, normal, ring_area / sectors, face);
     }
   }
 }
 
 // Lateral surface of a cone frustum (cylinder when r0 == r1), z from -hz (radius r0) to hz (r1):
 // a grid in (angle, slant position); each cell's exact area is pi (ra + rb) * band / sectors.
-void sampleLateral(std::vector<SurfaceSample>& out, const Frame& frame, double r0, double r1,
-                   double hz, int n, int face) {
+// `trig` holds each sector's cosine and sine (scratch, computed once for all bands).
+template <typename Sink>
+void sampleLateral(Sink& sink, double r0, double r1, double hz, int n, int face,
+                   std::vector<double>& trig) {
   const double slant = std::hypot(r1 - r0, 2.0 * hz);
   const double mean_circumference = kPi * (r0 + r1);
   const auto [nphi, nz] = gridShape(n, mean_circumference, slant);
   // Outward normal of the slanted side in the meridian plane: (2 hz, r0 - r1) / slant.
   const double nr = 2.0 * hz / slant;
   const double nzc = (r0 - r1) / slant;
+  trig.resize(2 * static_cast<std::size_t>(nphi));
+  for (int i = 0; i < nphi; ++i) {
+    const double phi = 2.0 * kPi * (i + 0.5) / nphi;
+    trig[2 * static_cast<std::size_t>(i)] = std::cos(phi);
+    trig[2 * static_cast<std::size_t>(i) + 1] = std::sin(phi);
+  }
   for (int j = 0; j < nz; ++j) {
     const double ta = static_cast<double>(j) / nz;
     const double tb = static_cast<double>(j + 1) / nz;
@@ -153,10 +174,9 @@ void sampleLateral(std::vector<SurfaceSample>& out, const Frame& frame, double r
     const double rm = r0 + (r1 - r0) * tm;
     const double zm = -hz + 2.0 * hz * tm;
     for (int i = 0; i < nphi; ++i) {
-      const double phi = 2.0 * kPi * (i + 0.5) / nphi;
-      const double c = std::cos(phi);
-      const double s = std::sin(phi);
-      addSample(out, frame, {rm * c, rm * s, zm}, {nr * c, nr * s, nzc}, band_area / nphi, face);
+      const double c = trig[2 * static_cast<std::size_t>(i)];
+      const double s = trig[2 * static_cast<std::size_t>(i) + 1];
+      sink.add({rm * c, rm * s, zm}, {nr * c, nr * s, nzc}, band_area / nphi, face);
     }
   }
 }
@@ -509,16 +529,17 @@ bool contains(const Primitive& primitive, const glm::dvec3& world) {
   return signedDistance(primitive, world) < 0.0;
 }
 
-std::vector<SurfaceSample> surfaceSamples(const Primitive& p, int target_count) {
+namespace {
+
+// The samples of surfaceSamples(p, target_count), in order, into `sink`.
+template <typename Sink>
+void sampleSurface(const Primitive& p, int target_count, Sink& sink, std::vector<double>& trig) {
   const int faces = faceCount(p.type);
   const int n = std::clamp(target_count, faces, 1000000);
   const double total = surfaceArea(p);
   auto share = [&](double face_area) {
     return std::max(1, static_cast<int>(std::lround(n * face_area / total)));
   };
-  std::vector<SurfaceSample> out;
-  out.reserve(static_cast<std::size_t>(n) + 64);
-  const Frame& f = p.frame;
   const double hz = p.halfHeight();
   switch (p.type) {
     case PrimitiveType::kBox: {
@@ -532,7 +553,7 @@ std::vector<SurfaceSample> surfaceSamples(const Primitive& p, int target_count) 
         v[(k + 2) % 3] = sign;
         const double hu = h[(k + 1) % 3];
         const double hv = h[(k + 2) % 3];
-        sampleRectangle(out, f, nrm * h[k], u, v, hu, hv, nrm, share(4.0 * hu * hv), face);
+        sampleRectangle(sink, nrm * h[k], u, v, hu, hv, nrm, share(4.0 * hu * hv), face);
       }
       break;
     }
@@ -543,27 +564,44 @@ std::vector<SurfaceSample> surfaceSamples(const Primitive& p, int target_count) 
         const double len = glm::length(b - a);
         const glm::dvec2 e = (b - a) / len;
         const glm::dvec2 mid = 0.5 * (a + b);
-        sampleRectangle(out, f, {mid.x, mid.y, 0.0}, {e.x, e.y, 0.0}, {0.0, 0.0, 1.0}, 0.5 * len,
-                        hz, {e.y, -e.x, 0.0}, share(len * 2.0 * hz), i);
+        sampleRectangle(sink, {mid.x, mid.y, 0.0}, {e.x, e.y, 0.0}, {0.0, 0.0, 1.0}, 0.5 * len, hz,
+                        {e.y, -e.x, 0.0}, share(len * 2.0 * hz), i);
       }
       const double area = 0.5 * cross2(p.corner(1) - p.corner(0), p.corner(2) - p.corner(0));
       const glm::dvec3 a(p.corner(0), hz), b(p.corner(1), hz), c(p.corner(2), hz);
-      sampleTriangle(out, f, a, b, c, {0, 0, 1}, share(area), 3);
+      sampleTriangle(sink, a, b, c, {0, 0, 1}, share(area), 3);
       const glm::dvec3 z(0.0, 0.0, 2.0 * hz);
-      sampleTriangle(out, f, a - z, c - z, b - z, {0, 0, -1}, share(area), 4);
+      sampleTriangle(sink, a - z, c - z, b - z, {0, 0, -1}, share(area), 4);
       break;
     }
     case PrimitiveType::kCylinder:
     case PrimitiveType::kTruncatedCone: {
       const double r0 = p.radiusBottom();
       const double r1 = p.radiusTop();
-      sampleLateral(out, f, r0, r1, hz, share(lateralArea(r0, r1, hz)), 0);
-      if (r1 > 0.0) sampleDisk(out, f, r1, hz, {0, 0, 1}, share(kPi * r1 * r1), 1);
-      if (r0 > 0.0) sampleDisk(out, f, r0, -hz, {0, 0, -1}, share(kPi * r0 * r0), 2);
+      sampleLateral(sink, r0, r1, hz, share(lateralArea(r0, r1, hz)), 0, trig);
+      if (r1 > 0.0) sampleDisk(sink, r1, hz, {0, 0, 1}, share(kPi * r1 * r1), 1);
+      if (r0 > 0.0) sampleDisk(sink, r0, -hz, {0, 0, -1}, share(kPi * r0 * r0), 2);
       break;
     }
   }
+}
+
+}  // namespace
+
+std::vector<SurfaceSample> surfaceSamples(const Primitive& p, int target_count) {
+  std::vector<SurfaceSample> out;
+  out.reserve(static_cast<std::size_t>(std::clamp(target_count, 1, 1000000)) + 64);
+  std::vector<double> trig;
+  FullSink sink{p.frame, out};
+  sampleSurface(p, target_count, sink, trig);
   return out;
+}
+
+void surfaceSamplePositions(const Primitive& p, int target_count, std::vector<glm::dvec4>& out,
+                            std::vector<double>& trig_scratch) {
+  out.clear();
+  PositionSink sink{p.frame, out};
+  sampleSurface(p, target_count, sink, trig_scratch);
 }
 
 }  // namespace coab::implicit

@@ -25,6 +25,7 @@
 #include <glm/mat3x3.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
 
 #include "coab/core/result.h"
 
@@ -147,5 +148,11 @@ struct SurfaceSample {
 // Deterministic: the same primitive and count give the same samples. target_count is clamped to
 // [faceCount, 1,000,000].
 std::vector<SurfaceSample> surfaceSamples(const Primitive& primitive, int target_count);
+
+// The same samples as surfaceSamples(primitive, target_count), in the same order and bit for bit,
+// without normals or faces: xyz = world position, w = area. For hot loops (candidate scoring):
+// `out` is cleared first and its storage reused; `trig_scratch` is scratch storage.
+void surfaceSamplePositions(const Primitive& primitive, int target_count,
+                            std::vector<glm::dvec4>& out, std::vector<double>& trig_scratch);
 
 }  // namespace coab::implicit
