@@ -298,6 +298,39 @@ TEST_F(GpuTest, PushAndSpecializationConstantsReachTheKernel) {
   }
 }
 
+TEST_F(GpuTest, PipelineSupportNamesTheCallerAndTheLimit) {
+  // Each request one past the device's limit is kUnsupported with the caller's name and the
+  // limit in the message; the same request at the limit is fine.
+  const DeviceLimits& l = context().limits();
+  PipelineDesc desc;
+  desc.shader = "test_scale_offset";
+  desc.storage_buffers = 2;
+  desc.push_constant_bytes = 16;
+  EXPECT_TRUE(checkPipelineSupport(context(), desc, 64, "test kernel").ok());
+  const std::uint32_t widest =
+      std::min(l.max_compute_work_group_size[0], l.max_compute_work_group_invocations);
+  EXPECT_TRUE(checkPipelineSupport(context(), desc, widest, "test kernel").ok());
+  const Status wide = checkPipelineSupport(context(), desc, widest + 1, "test kernel");
+  ASSERT_FALSE(wide.ok());
+  EXPECT_EQ(wide.error().code, ErrorCode::kUnsupported);
+  EXPECT_NE(wide.error().message.find("test kernel: the device cannot run workgroups of " +
+                                      std::to_string(widest + 1)),
+            std::string::npos)
+      << wide.error().message;
+  PipelineDesc buffers = desc;
+  buffers.storage_buffers = l.max_storage_buffers_per_stage + 1;
+  const Status many = checkPipelineSupport(context(), buffers, 64, "test kernel");
+  ASSERT_FALSE(many.ok());
+  EXPECT_EQ(many.error().code, ErrorCode::kUnsupported);
+  EXPECT_NE(many.error().message.find("storage buffers"), std::string::npos);
+  PipelineDesc push = desc;
+  push.push_constant_bytes = l.max_push_constants_bytes + 4;
+  const Status big = checkPipelineSupport(context(), push, 64, "test kernel");
+  ASSERT_FALSE(big.ok());
+  EXPECT_EQ(big.error().code, ErrorCode::kUnsupported);
+  EXPECT_NE(big.error().message.find("push-constant bytes"), std::string::npos);
+}
+
 TEST_F(GpuTest, PipelineAndDispatchArgumentErrors) {
   PipelineDesc unknown;
   unknown.shader = "no_such_shader";

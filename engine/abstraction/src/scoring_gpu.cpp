@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <limits>
 #include <new>
 #include <optional>
 #include <string>
@@ -20,6 +19,7 @@
 #include <glm/vec4.hpp>
 
 #include "coab/abstraction/scoring.h"
+#include "coab/core/float_cast.h"
 #include "coab/gpu/runtime.h"
 #include "coab_shaders/scoring.h"
 #include "scoring_index.h"
@@ -41,15 +41,6 @@ constexpr std::uint32_t kDefaultBatch = 16384;
 // reduction and the loop overheads.
 constexpr std::uint64_t kIterationBudget = 65000;
 
-float toFloat(double x) {
-  constexpr double kMax = std::numeric_limits<float>::max();
-  return static_cast<float>(std::clamp(x, -kMax, kMax));
-}
-
-glm::vec4 v4(const glm::dvec3& v, double w) {
-  return {toFloat(v.x), toFloat(v.y), toFloat(v.z), toFloat(w)};
-}
-
 Error outOfMemory(const char* what) {
   return makeError(ErrorCode::kLimitExceeded,
                    std::string("GPU scoring: out of host memory ") + what);
@@ -67,14 +58,14 @@ sh::ScoringCandidate packCandidate(const Primitive& p, double points_abs) {
   const implicit::LocalBox box = implicit::localBounds(p);
   const double scale = 1.0 + detail::maxAbs(q.origin) + glm::length(box.half) + points_abs;
   const double slack = 4e-6 * scale;
-  c.origin = v4(q.origin, slack);
-  c.axis_x = v4(q.ax, 0.0);
-  c.axis_y = v4(q.ay, 0.0);
-  c.axis_z = v4(q.az, 0.0);
+  c.origin = toFloat4(q.origin, slack);
+  c.axis_x = toFloat4(q.ax, 0.0);
+  c.axis_y = toFloat4(q.ay, 0.0);
+  c.axis_z = toFloat4(q.az, 0.0);
   switch (p.type) {
     case PrimitiveType::kBox:
       c.type = sh::kScoringTypeBox;
-      c.params0 = v4(q.half, 0.0);
+      c.params0 = toFloat4(q.half, 0.0);
       break;
     case PrimitiveType::kTriangularPrism:
       c.type = sh::kScoringTypePrism;
@@ -105,8 +96,8 @@ sh::ScoringCandidate packCandidate(const Primitive& p, double points_abs) {
     c.inv_len2 = {inv({0.0f, -hz}, {r0, -hz}), inv({r0, -hz}, {r1, hz}), inv({r1, hz}, {0.0f, hz}),
                   0.0f};
   }
-  c.lo = v4(q.lo, 0.0);
-  c.hi = v4(q.hi, 0.0);
+  c.lo = toFloat4(q.lo, 0.0);
+  c.hi = toFloat4(q.hi, 0.0);
   return c;
 }
 
@@ -197,7 +188,7 @@ class GpuScorer final : public CandidateScorer {
       for (std::uint32_t j = bins.cell_begin[c]; j < bins.cell_end[c];
            j += sh::kScoringChunkPoints) {
         sh::ScoringChunk ch{};
-        ch.center = v4({bins.cell_x[c], bins.cell_y[c], bins.cell_z[c]}, bins.cell_bound[c]);
+        ch.center = toFloat4({bins.cell_x[c], bins.cell_y[c], bins.cell_z[c]}, bins.cell_bound[c]);
         ch.first = j;
         ch.count = std::min(sh::kScoringChunkPoints, bins.cell_end[c] - j);
         chunks.push_back(ch);
@@ -206,7 +197,7 @@ class GpuScorer final : public CandidateScorer {
     std::vector<glm::vec4> pts(bins.point_count);
     std::vector<float> impacts(bins.point_count);
     for (std::size_t j = 0; j < bins.point_count; ++j) {
-      pts[j] = v4({bins.x[j], bins.y[j], bins.z[j]}, bins.radius[j]);
+      pts[j] = toFloat4({bins.x[j], bins.y[j], bins.z[j]}, bins.radius[j]);
       impacts[j] = toFloat(bins.impact[j]);
     }
     const std::size_t cell_count =
@@ -219,7 +210,7 @@ class GpuScorer final : public CandidateScorer {
     }
     std::vector<glm::vec4> spheres(grid.spheres.size());
     for (std::size_t i = 0; i < grid.spheres.size(); ++i)
-      spheres[i] = v4(glm::dvec3(grid.spheres[i]), grid.spheres[i].w);
+      spheres[i] = toFloat4(glm::dvec3(grid.spheres[i]), grid.spheres[i].w);
 
     alpha_iterations_ = ceilDiv(chunks.size(), sh::kScoringGroupSize) *
                         (1 + std::uint64_t{sh::kScoringChunkPoints});
@@ -250,7 +241,7 @@ class GpuScorer final : public CandidateScorer {
     lists_.emplace(std::move(b_lists).value());
     spheres_.emplace(std::move(b_spheres).value());
     push_ = sh::ScoringPush{};
-    push_.grid_origin = v4(grid.origin, grid.cell);
+    push_.grid_origin = toFloat4(grid.origin, grid.cell);
     push_.grid_x = static_cast<std::uint32_t>(grid.dims.x);
     push_.grid_y = static_cast<std::uint32_t>(grid.dims.y);
     push_.grid_z = static_cast<std::uint32_t>(grid.dims.z);
@@ -299,7 +290,7 @@ class GpuScorer final : public CandidateScorer {
           implicit::surfaceSamplePositions(candidates[i], options_.coverage_samples, samples, trig);
           counts[i] = static_cast<std::uint32_t>(samples.size());
           for (const glm::dvec4& s : samples)
-            parts[static_cast<std::size_t>(w)].push_back(v4(glm::dvec3(s), s.w));
+            parts[static_cast<std::size_t>(w)].push_back(toFloat4(glm::dvec3(s), s.w));
         }
       } catch (const std::bad_alloc&) {
         failed = true;
@@ -402,22 +393,12 @@ Result<std::unique_ptr<CandidateScorer>> createGpuScorer(const gpu::Context& con
                                                          const ScoringOptions& options,
                                                          const GpuScorerLimits& limits) {
   COAB_TRY(validateScoringOptions(options));
-  const gpu::DeviceLimits& l = context.limits();
-  if (sh::kScoringGroupSize > l.max_compute_work_group_size[0] ||
-      sh::kScoringGroupSize > l.max_compute_work_group_invocations) {
-    return makeError(ErrorCode::kUnsupported, "GPU scoring: the device cannot run workgroups of " +
-                                                  std::to_string(sh::kScoringGroupSize));
-  }
-  if (l.max_storage_buffers_per_stage < sh::kScoringBindingCount ||
-      l.max_push_constants_bytes < sizeof(sh::ScoringPush)) {
-    return makeError(ErrorCode::kUnsupported,
-                     "GPU scoring: the device allows too few storage buffers or push constants");
-  }
   try {
     gpu::PipelineDesc desc;
     desc.shader = "scoring";
     desc.storage_buffers = sh::kScoringBindingCount;
     desc.push_constant_bytes = sizeof(sh::ScoringPush);
+    COAB_TRY(gpu::checkPipelineSupport(context, desc, sh::kScoringGroupSize, "GPU scoring"));
     Result<gpu::ComputePipeline> pipeline = gpu::ComputePipeline::create(context, desc);
     if (!pipeline.ok()) return pipeline.error();
     return std::unique_ptr<CandidateScorer>(

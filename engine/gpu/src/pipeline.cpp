@@ -28,6 +28,31 @@ std::uint32_t ComputePipeline::pushConstantBytes() const {
   return state_->push_constant_bytes;
 }
 
+Status checkPipelineSupport(const Context& context, const PipelineDesc& desc,
+                            std::uint32_t workgroup_invocations, std::string_view what) {
+  const DeviceLimits& l = context.limits();
+  const std::string who(what);
+  if (workgroup_invocations > l.max_compute_work_group_size[0] ||
+      workgroup_invocations > l.max_compute_work_group_invocations) {
+    return makeError(ErrorCode::kUnsupported, who + ": the device cannot run workgroups of " +
+                                                  std::to_string(workgroup_invocations) +
+                                                  " invocations");
+  }
+  if (desc.storage_buffers > l.max_storage_buffers_per_stage) {
+    return makeError(
+        ErrorCode::kUnsupported,
+        who + ": the device allows " + std::to_string(l.max_storage_buffers_per_stage) +
+            " storage buffers per shader, " + std::to_string(desc.storage_buffers) + " are needed");
+  }
+  if (desc.push_constant_bytes > l.max_push_constants_bytes) {
+    return makeError(ErrorCode::kUnsupported,
+                     who + ": the device allows " + std::to_string(l.max_push_constants_bytes) +
+                         " push-constant bytes, " + std::to_string(desc.push_constant_bytes) +
+                         " are needed");
+  }
+  return Status::Ok();
+}
+
 Result<ComputePipeline> ComputePipeline::create(const Context& context, const PipelineDesc& desc) {
   const std::span<const std::uint32_t> code = embeddedShader(desc.shader);
   if (code.empty()) {

@@ -2,10 +2,10 @@
 // shared layout (coab_shaders/implicit_layout.h), uploads it with the points, and dispatches one
 // invocation per point in as many dispatches as the device's group-count limit needs.
 #include "coab/implicit/gpu_eval.h"
+#include "coab/core/float_cast.h"
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <new>
 #include <optional>
 #include <string>
@@ -19,17 +19,6 @@ namespace sh = coab::shaders;
 namespace {
 
 constexpr std::uint32_t kWorkgroupSize = 64;
-
-// float32 of a double, saturated to +-FLT_MAX (a Lipschitz bound of extreme but valid faces can
-// exceed the float range; a cast out of range would be undefined).
-float toFloat(double x) {
-  constexpr double kMax = std::numeric_limits<float>::max();
-  return static_cast<float>(std::clamp(x, -kMax, kMax));
-}
-
-glm::vec4 v4(const glm::dvec3& v, double w) {
-  return {toFloat(v.x), toFloat(v.y), toFloat(v.z), toFloat(w)};
-}
 
 Error outOfMemory() {
   return makeError(ErrorCode::kLimitExceeded, "GPU evaluation: out of host memory");
@@ -51,23 +40,23 @@ Result<std::vector<sh::ImplicitElement>> packGeometry(const AbstractionGeometry&
       const CompiledSubvolume& s = e.subvolume;
       sh::ImplicitElement& r = out[i];
       r = sh::ImplicitElement{};
-      r.origin = v4(s.frame.origin, e.blend_radius);
-      r.axis_x = v4(s.frame.axes[0], 0.0);
-      r.axis_y = v4(s.frame.axes[1], 0.0);
-      r.axis_z = v4(s.frame.axes[2], 0.0);
-      r.clip_center = v4(s.clip.center, s.lipschitz);
-      r.clip_half = v4(s.clip.half, 0.0);
-      r.mirror = e.mirrored ? v4(e.mirror.normal, e.mirror.offset) : glm::vec4(0.0f);
+      r.origin = toFloat4(s.frame.origin, e.blend_radius);
+      r.axis_x = toFloat4(s.frame.axes[0], 0.0);
+      r.axis_y = toFloat4(s.frame.axes[1], 0.0);
+      r.axis_z = toFloat4(s.frame.axes[2], 0.0);
+      r.clip_center = toFloat4(s.clip.center, s.lipschitz);
+      r.clip_half = toFloat4(s.clip.half, 0.0);
+      r.mirror = e.mirrored ? toFloat4(e.mirror.normal, e.mirror.offset) : glm::vec4(0.0f);
       r.face_count = static_cast<std::uint32_t>(s.face_count);
       r.negative = e.sign == Sign::kNegative ? 1u : 0u;
       r.mirrored = e.mirrored ? 1u : 0u;
       for (int f = 0; f < s.face_count; ++f) {
         const CompiledFace& cf = s.faces[f];
         sh::ImplicitFace& rf = r.faces[f];
-        rf.origin = v4(cf.origin, cf.inv_scale_u);
-        rf.u = v4(cf.u, cf.inv_scale_v);
-        rf.v = v4(cf.v, 0.0);
-        rf.n = v4(cf.n, 0.0);
+        rf.origin = toFloat4(cf.origin, cf.inv_scale_u);
+        rf.u = toFloat4(cf.u, cf.inv_scale_v);
+        rf.v = toFloat4(cf.v, 0.0);
+        rf.n = toFloat4(cf.n, 0.0);
         rf.kind = cf.kind == FaceKind::kPlanar ? sh::kImplicitFacePlanar : sh::kImplicitFaceLateral;
         rf.coefficient_count = static_cast<std::uint32_t>(cf.coefficient_count);
         for (int k = 0; k < cf.coefficient_count; ++k) {
@@ -94,17 +83,6 @@ GpuEvaluator::~GpuEvaluator() = default;
 
 Result<GpuEvaluator> GpuEvaluator::create(const gpu::Context& context,
                                           std::uint32_t max_groups_per_dispatch) {
-  const gpu::DeviceLimits& limits = context.limits();
-  if (kWorkgroupSize > limits.max_compute_work_group_size[0] ||
-      kWorkgroupSize > limits.max_compute_work_group_invocations) {
-    return makeError(
-        ErrorCode::kUnsupported,
-        "GPU evaluation: the device cannot run workgroups of " + std::to_string(kWorkgroupSize));
-  }
-  if (limits.max_storage_buffers_per_stage < sh::kImplicitEvalBindingCount) {
-    return makeError(ErrorCode::kUnsupported,
-                     "GPU evaluation: the device allows too few storage buffers per shader");
-  }
   try {
     gpu::PipelineDesc desc;
     desc.shader = "implicit_eval";
@@ -112,9 +90,10 @@ Result<GpuEvaluator> GpuEvaluator::create(const gpu::Context& context,
     desc.push_constant_bytes = sizeof(sh::ImplicitEvalPush);
     desc.spec_constants = {
         gpu::SpecConstant::u32(sh::kImplicitEvalSpecWorkgroupSize, kWorkgroupSize)};
+    COAB_TRY(gpu::checkPipelineSupport(context, desc, kWorkgroupSize, "GPU evaluation"));
     Result<gpu::ComputePipeline> pipeline = gpu::ComputePipeline::create(context, desc);
     if (!pipeline.ok()) return pipeline.error();
-    const std::uint32_t device_groups = limits.max_compute_work_group_count[0];
+    const std::uint32_t device_groups = context.limits().max_compute_work_group_count[0];
     const std::uint32_t max_groups = max_groups_per_dispatch == 0
                                          ? device_groups
                                          : std::min(device_groups, max_groups_per_dispatch);

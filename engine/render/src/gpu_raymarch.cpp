@@ -123,27 +123,18 @@ Result<GpuRayMarcher> GpuRayMarcher::create(const gpu::Context& context,
                                                       std::to_string(sh::kRaymarchMaxLoopBudget));
   }
   const gpu::DeviceLimits& dl = context.limits();
-  constexpr std::uint32_t kGroup = sh::kRaymarchGroupSize;
-  if (kGroup * kGroup > dl.max_compute_work_group_size[0] ||
-      kGroup * kGroup > dl.max_compute_work_group_invocations) {
-    return makeError(ErrorCode::kUnsupported,
-                     "GPU ray marching: the device cannot run workgroups of 64");
-  }
   if (!dl.subgroup_basic || !dl.subgroup_arithmetic || !dl.subgroup_ballot) {
     return makeError(ErrorCode::kUnsupported,
                      "GPU ray marching: the device lacks subgroup arithmetic or ballot operations "
                      "in compute shaders");
-  }
-  if (dl.max_storage_buffers_per_stage < sh::kRaymarchBindingCount ||
-      dl.max_push_constants_bytes < sizeof(sh::RaymarchPush)) {
-    return makeError(ErrorCode::kUnsupported,
-                     "GPU ray marching: too few storage buffers or push-constant bytes");
   }
   try {
     gpu::PipelineDesc desc;
     desc.shader = "raymarch";
     desc.storage_buffers = sh::kRaymarchBindingCount;
     desc.push_constant_bytes = sizeof(sh::RaymarchPush);
+    COAB_TRY(gpu::checkPipelineSupport(
+        context, desc, sh::kRaymarchGroupSize * sh::kRaymarchGroupSize, "GPU ray marching"));
     desc.spec_constants = {gpu::SpecConstant::u32(sh::kRaymarchSpecAffine, 0),
                            gpu::SpecConstant::u32(sh::kRaymarchSpecWalk, 1)};
     Result<gpu::ComputePipeline> walk = gpu::ComputePipeline::create(context, desc);

@@ -2,6 +2,7 @@
 // marcher (render_scene.h, raymarch_twin.h). The march's arithmetic here is float32, written as
 // compute_shaders/raymarch.comp computes it.
 #include "coab/render/render_scene.h"
+#include "coab/core/float_cast.h"
 
 #include <algorithm>
 #include <cmath>
@@ -148,11 +149,6 @@ namespace {
 using glm::vec3;
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
-
-float toFloat(double x) {
-  constexpr double kMax = std::numeric_limits<float>::max();
-  return static_cast<float>(std::clamp(x, -kMax, kMax));
-}
 
 vec3 xyz(const glm::vec4& v) {
   return {v.x, v.y, v.z};
@@ -493,16 +489,13 @@ sh::RaymarchPush makePush(const RenderScene& scene, const Camera& camera,
   const ShadingOptions& s = options.shading;
   const glm::dvec3 l = glm::normalize(s.key_light);
   const glm::dvec3 up = glm::normalize(s.up);
-  const auto v4 = [](const glm::dvec3& v, double w) {
-    return glm::vec4(toFloat(v.x), toFloat(v.y), toFloat(v.z), toFloat(w));
-  };
   sh::RaymarchPush p{};
-  p.eye = v4(camera.eye, options.hit_epsilon * scene.bounds.diagonal());
-  p.forward = v4(f, options.shadow_softness);
-  p.right = v4(r * (t * a), options.width);
-  p.up = v4(u * t, options.height);
-  p.light = v4(l, s.key_intensity);
-  p.sky_up = v4(up, s.sky_ambient);
+  p.eye = toFloat4(camera.eye, options.hit_epsilon * scene.bounds.diagonal());
+  p.forward = toFloat4(f, options.shadow_softness);
+  p.right = toFloat4(r * (t * a), options.width);
+  p.up = toFloat4(u * t, options.height);
+  p.light = toFloat4(l, s.key_intensity);
+  p.sky_up = toFloat4(up, s.sky_ambient);
   p.ground_ambient = toFloat(s.ground_ambient);
   p.node_count = node_count;
   p.max_steps = static_cast<std::uint32_t>(options.max_steps);

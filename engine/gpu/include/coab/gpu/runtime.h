@@ -15,6 +15,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <type_traits>
 #include <vector>
 
@@ -115,6 +116,14 @@ struct PipelineDesc {
   std::uint32_t push_constant_bytes = 0;
   std::vector<SpecConstant> spec_constants;
 };
+
+// Whether `context`'s device can run a pipeline of `desc`'s shape in one-dimensional workgroups
+// of `workgroup_invocations`: Ok, or kUnsupported naming `what` (the caller, e.g. "GPU scoring")
+// and the first limit that falls short (workgroup size, storage buffers per stage, push-constant
+// bytes). A clear "this device cannot" before ComputePipeline::create, which reports the last
+// two as kInvalidArgument.
+Status checkPipelineSupport(const Context& context, const PipelineDesc& desc,
+                            std::uint32_t workgroup_invocations, std::string_view what);
 
 class ComputePipeline {
  public:
