@@ -85,18 +85,18 @@ int runView(const ViewCliOptions& o) {
   if (!o.script.empty() && !o.script_file.empty()) {
     return usage("give --script or --script-file, not both");
   }
-  vo.script = o.script;
+  std::string script_text = o.script;
   if (!o.script_file.empty()) {
     Result<std::string> text = readFile(o.script_file, 1 << 20);
     if (!text.ok()) {
       std::fprintf(stderr, "coabstract: %s\n", text.error().message.c_str());
       return kExitBadInput;
     }
-    vo.script = std::move(text).value();
+    script_text = std::move(text).value();
   }
-  if (Result<std::vector<render::ViewerAction>> s = render::parseViewerScript(vo.script); !s.ok()) {
-    return usage(s.error().message);
-  }
+  Result<std::vector<render::ViewerAction>> script = render::parseViewerScript(script_text);
+  if (!script.ok()) return usage(script.error().message);
+  vo.script = std::move(script).value();
   vo.screenshot_dir = o.screenshot_dir;
   vo.view = o.view;
   vo.max_frames = o.max_frames;

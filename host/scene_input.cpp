@@ -58,7 +58,7 @@ Result<const implicit::SceneView*> viewOf(const SceneInput& in, const std::strin
   const std::vector<implicit::SceneView>& views = in.scene.views;
   if (name.empty()) return views.empty() ? nullptr : &views.front();
   if (name == "auto") return nullptr;
-  const int index = render::findView(views, name);
+  const int index = implicit::findSceneView(views, name);
   if (index < 0) {
     return makeError(ErrorCode::kInvalidArgument,
                      "--view \"" + name + "\": " + in.path +

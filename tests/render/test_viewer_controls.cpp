@@ -208,6 +208,21 @@ TEST(ViewerControls, StylesAndViews) {
   EXPECT_TRUE(s.quit);
 }
 
+TEST(ViewerControls, EscapeDeselectsThenQuits) {
+  // Escape with an instance selected only clears the selection (and redraws without the tint);
+  // a second Escape, with nothing selected, quits.
+  ViewerState s = state();
+  apply(s, act(ViewerActionKind::kSelect, 0, 0, 1));
+  ASSERT_EQ(s.selected, 1);
+  const render::ViewerChange first = apply(s, act(ViewerActionKind::kEscape));
+  EXPECT_EQ(s.selected, render::kSelectNone);
+  EXPECT_TRUE(first.selection);
+  EXPECT_TRUE(first.camera);
+  EXPECT_FALSE(s.quit);
+  apply(s, act(ViewerActionKind::kEscape));
+  EXPECT_TRUE(s.quit);
+}
+
 // Every command of the syntax parses to its action; separators ';' and newlines, blank
 // commands skipped.
 TEST(ViewerScript, ParsesEveryCommand) {

@@ -243,12 +243,10 @@ Result<PlacementFile> readPlacementFile(const std::filesystem::path& path,
       const std::string vpath = top + ".views[" + std::to_string(i) + "]";
       Result<implicit::SceneView> view = readView((**views)[i], vpath);
       if (!view.ok()) return fail(view.error());
-      for (std::size_t k = 0; k < file_content.views.size(); ++k) {
-        if (file_content.views[k].name == view->name) {
-          return fail(jsonErrorAt(
-              vpath + ".name",
-              "\"" + view->name + "\" is also the name of views[" + std::to_string(k) + "]"));
-        }
+      if (const int k = implicit::findSceneView(file_content.views, view->name); k >= 0) {
+        return fail(jsonErrorAt(
+            vpath + ".name",
+            "\"" + view->name + "\" is also the name of views[" + std::to_string(k) + "]"));
       }
       file_content.views.push_back(std::move(*view));
     }

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <new>
 #include <optional>
-#include <set>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -165,6 +164,13 @@ void quantizeToFloat32(Spectrum& s) {
   }
 }
 
+int findSceneView(std::span<const SceneView> views, std::string_view name) {
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    if (views[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
 std::optional<SceneViewProblem> sceneViewProblem(const SceneView& v) {
   auto problem = [](const char* member, std::string message) {
     return std::optional<SceneViewProblem>(SceneViewProblem{member, std::move(message)});
@@ -253,7 +259,6 @@ Status validateScene(const Scene& scene) {
                                                     " views (at most " +
                                                     std::to_string(kMaxSceneViews) + ")");
   }
-  std::set<std::string_view> names;
   for (std::size_t i = 0; i < scene.views.size(); ++i) {
     const SceneView& v = scene.views[i];
     if (Status s = validateSceneView(v); !s.ok()) {
@@ -262,8 +267,10 @@ Status validateScene(const Scene& scene) {
       return invalid("view " + std::to_string(i) + (named ? " (" + v.name + ")" : "") + ": " +
                      s.error().message);
     }
-    if (!names.insert(v.name).second) {
-      return invalid("view " + std::to_string(i) + " (" + v.name + "): the name is used twice");
+    const int first = findSceneView(std::span(scene.views).first(i), v.name);
+    if (first >= 0) {
+      return invalid("view " + std::to_string(i) + " (" + v.name +
+                     "): the name is used twice (view " + std::to_string(first) + " has it too)");
     }
   }
   return Status::Ok();

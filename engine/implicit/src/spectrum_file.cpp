@@ -972,11 +972,9 @@ Result<Scene> readSceneJson(const json& root) {
     for (std::size_t i = 0; i < views->size(); ++i) {
       const std::string vpath = "views[" + std::to_string(i) + "]";
       COAB_READ(view, readViewJson((*views)[i], vpath));
-      for (std::size_t k = 0; k < scene.views.size(); ++k) {
-        if (scene.views[k].name == view.name) {
-          return at(vpath + ".name",
-                    "\"" + view.name + "\" is also the name of views[" + std::to_string(k) + "]");
-        }
+      if (const int k = findSceneView(scene.views, view.name); k >= 0) {
+        return at(vpath + ".name",
+                  "\"" + view.name + "\" is also the name of views[" + std::to_string(k) + "]");
       }
       scene.views.push_back(view);
     }

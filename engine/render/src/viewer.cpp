@@ -155,8 +155,8 @@ void onKey(GLFWwindow* window, int key, int /*scancode*/, int act, int mods) {
         push(in, K::kQuit);
         break;
       case GLFW_KEY_ESCAPE:
-        push(in, K::kSelect, 1.0, 0.0, kSelectNone);
-        break;  // a = 1: or quit
+        push(in, K::kEscape);
+        break;
       default:
         if (key >= GLFW_KEY_1 && key <= GLFW_KEY_9) {
           // The n-th named view: resolved against the scene's list in the loop.
@@ -314,8 +314,7 @@ Status runViewer(const implicit::Scene& scene, const ViewerOptions& o,
     return invalid("interactive scale must be in (0, 1]");
   }
   if (o.max_frames < 0) return invalid("max_frames must be >= 0");
-  Result<std::vector<ViewerAction>> script = parseViewerScript(o.script);
-  if (!script.ok()) return script.error();
+  const std::vector<ViewerAction>& script = o.script;
   try {
     // The render scene at the initial levels (also validates the scene), then the state.
     Result<RenderScene> rs = buildRenderScene(scene, o.levels);
@@ -486,8 +485,8 @@ Status runViewer(const implicit::Scene& scene, const ViewerOptions& o,
 
       // Input: one script command per frame once the first frame is shown, and the window's
       // events.
-      if (ready && script_next < script->size()) {
-        input.actions.push_back((*script)[script_next++]);
+      if (ready && script_next < script.size()) {
+        input.actions.push_back(script[script_next++]);
         glfwPollEvents();
       } else if (visible && (dirty || input.pressed)) {
         glfwPollEvents();
@@ -497,10 +496,6 @@ Status runViewer(const implicit::Scene& scene, const ViewerOptions& o,
       while (!input.actions.empty()) {
         ViewerAction action = std::move(input.actions.front());
         input.actions.pop_front();
-        if (action.kind == ViewerActionKind::kSelect && action.n == kSelectNone &&
-            action.a == 1.0 && state.selected == kSelectNone) {
-          action.kind = ViewerActionKind::kQuit;  // Escape with nothing selected
-        }
         if (action.kind == ViewerActionKind::kView && action.text == "#") {
           if (action.n >= static_cast<std::int64_t>(scene.views.size())) continue;
           action.text = scene.views[static_cast<std::size_t>(action.n)].name;

@@ -60,13 +60,6 @@ std::string listViews(const std::vector<implicit::SceneView>& views) {
   return names + "auto";
 }
 
-int findView(const std::vector<implicit::SceneView>& views, std::string_view name) {
-  for (std::size_t i = 0; i < views.size(); ++i) {
-    if (views[i].name == name) return static_cast<int>(i);
-  }
-  return -1;
-}
-
 Result<ViewerState> initialViewerState(const implicit::Scene& scene, const mesh::Aabb& bounds,
                                        double aspect, const LevelChoice& levels,
                                        std::string_view view, Style style) {
@@ -75,7 +68,7 @@ Result<ViewerState> initialViewerState(const implicit::Scene& scene, const mesh:
   s.camera = s.automatic;
   if (view.empty() && !scene.views.empty()) view = scene.views.front().name;
   if (!view.empty() && view != "auto") {
-    const int index = findView(scene.views, view);
+    const int index = implicit::findSceneView(scene.views, view);
     if (index < 0) {
       return invalid("no view named \"" + std::string(view) +
                      "\" (the scene's views: " + listViews(scene.views) + ")");
@@ -208,7 +201,7 @@ Result<ViewerChange> applyViewerAction(ViewerState& s, const ViewerAction& actio
       if (action.kind == ViewerActionKind::kViewNext) {
         index = s.view_index + 1 < static_cast<int>(views.size()) ? s.view_index + 1 : -1;
       } else if (action.text != "auto") {
-        index = findView(views, action.text);
+        index = implicit::findSceneView(views, action.text);
         if (index < 0) {
           return invalid("no view named \"" + action.text +
                          "\" (the scene's views: " + listViews(views) + ")");
@@ -222,6 +215,15 @@ Result<ViewerChange> applyViewerAction(ViewerState& s, const ViewerAction& actio
       break;
     }
     case ViewerActionKind::kScreenshot:
+      break;
+    case ViewerActionKind::kEscape:
+      if (s.selected == kSelectNone) {
+        s.quit = true;
+        break;
+      }
+      s.selected = kSelectNone;
+      change.selection = change.camera = true;
+      change.message = "no instance selected";
       break;
     case ViewerActionKind::kQuit:
       s.quit = true;

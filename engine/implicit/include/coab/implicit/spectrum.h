@@ -16,7 +16,9 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <glm/mat3x3.hpp>
@@ -132,6 +134,9 @@ struct SceneViewProblem {
   std::string message;
 };
 std::optional<SceneViewProblem> sceneViewProblem(const SceneView& view);
+
+// The index of the view named `name` in `views`, or -1 (names are compared byte for byte).
+int findSceneView(std::span<const SceneView> views, std::string_view name);
 
 // Ok when: 1..kMaxSceneSpectra spectra, each valid; at most kMaxSceneInstances instances, each
 // naming an existing spectrum and one of its levels, with a finite scale in (0, kMaxModelScale],

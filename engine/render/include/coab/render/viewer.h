@@ -21,7 +21,8 @@
 // resolution and enlarged (nearest pixel); the full resolution follows on release. The
 // selected instance is tinted blue.
 //
-// A script (options.script, viewer_controls.h's syntax) runs one command per frame after the
+// A script (options.script: actions, e.g. parseViewerScript's of viewer_controls.h's syntax)
+// runs one command per frame after the
 // first frame is shown, so a session can be driven without input (tests, recordings); a
 // screenshot command captures the window after every earlier command has taken effect.
 #pragma once
@@ -29,11 +30,13 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "coab/core/result.h"
 #include "coab/implicit/spectrum.h"
 #include "coab/render/render_scene.h"
 #include "coab/render/shading.h"
+#include "coab/render/viewer_controls.h"
 
 namespace coab::render {
 
@@ -52,7 +55,7 @@ struct ViewerOptions {
   LevelChoice levels;  // the initial level of each instance
   std::string view;    // initial view: "" (the scene's first, else automatic), "auto", a name
   ViewerBackend backend = ViewerBackend::kAuto;
-  std::string script;                          // run after the first frame; "" = none
+  std::vector<ViewerAction> script;            // run after the first frame; empty = none
   std::filesystem::path screenshot_dir = ".";  // for numbered screenshots
   std::string title = "coabstract view";       // the window title's first part
   double interactive_scale = 0.5;              // (0, 1]: resolution while dragging
@@ -79,8 +82,8 @@ struct ViewerEvent {
 
 // Opens the window on `scene` and runs until the user quits, the window is closed, the script
 // quits or max_frames frames were shown. Events go to `on_event` (may be empty), on the calling
-// thread. Errors: kInvalidArgument (options out of range, an invalid scene, an unknown view; a
-// script error before the window opens: kParseError), kUnsupported (no window system: GLFW
+// thread. Errors: kInvalidArgument (options out of range, an invalid scene, an unknown view),
+// kUnsupported (no window system: GLFW
 // cannot open a display, e.g. DISPLAY unset; Vulkan cannot present to it),
 // kGpuUnavailable (no Vulkan device), kGpuError, and render errors.
 Status runViewer(const implicit::Scene& scene, const ViewerOptions& options,

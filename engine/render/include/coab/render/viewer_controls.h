@@ -53,6 +53,7 @@ enum class ViewerActionKind {
   kView,         // text = the view's name; "auto" the automatic framing
   kViewNext,     // the next named view (after the last: the automatic framing)
   kScreenshot,   // text = path, empty for the viewer's numbered file
+  kEscape,       // deselect; with nothing selected, quit (the Escape key)
   kQuit,
 };
 
@@ -97,9 +98,6 @@ struct ViewerState {
 Result<ViewerState> initialViewerState(const implicit::Scene& scene, const mesh::Aabb& bounds,
                                        double aspect, const LevelChoice& levels,
                                        std::string_view view, Style style);
-
-// The index of the view named `name` in `views`, or -1.
-int findView(const std::vector<implicit::SceneView>& views, std::string_view name);
 
 // The views' names quoted, then auto, for messages: "front", "back", auto.
 std::string listViews(const std::vector<implicit::SceneView>& views);
