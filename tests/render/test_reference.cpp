@@ -596,7 +596,7 @@ void crossCheck(const Scene& scene, const std::string& name, int w = 120, int h 
   ASSERT_TRUE(march.ok()) << march.error().message;
   // Tolerances. Depth: the tessellation at 256 cells per longest side is within a cell (under
   // 1/256 of the instance's diagonal; 1/160 at 160 cells) of the surface, and the marcher stops
-  // within hit_epsilon (1e-4) of the scene's diagonal and then bisects: 0.01 of the instance's
+  // within hit_epsilon (1e-4) of the scene's diagonal and then refines: 0.01 of the instance's
   // diagonal covers both with a margin for grazing angles (measured worst: 0.0025). Normals: grad F
   // at the marcher's hit against grad F blended from mesh vertices under a cell away, 5 degrees;
   // across a crease the two may pick different faces within a cell of the edge, which is what the
