@@ -2,7 +2,6 @@
 // shared layout (coab_shaders/implicit_layout.h), uploads it with the points, and dispatches one
 // invocation per point in as many dispatches as the device's group-count limit needs.
 #include "coab/implicit/gpu_eval.h"
-#include "coab/core/float_cast.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +9,7 @@
 #include <optional>
 #include <string>
 
+#include "coab/core/float_cast.h"
 #include "coab/gpu/runtime.h"
 
 namespace coab::implicit {

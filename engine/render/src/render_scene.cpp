@@ -2,7 +2,6 @@
 // marcher (render_scene.h, raymarch_twin.h). The march's arithmetic here is float32, written as
 // compute_shaders/raymarch.comp computes it.
 #include "coab/render/render_scene.h"
-#include "coab/core/float_cast.h"
 
 #include <algorithm>
 #include <cmath>
@@ -18,6 +17,7 @@
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
 
+#include "coab/core/float_cast.h"
 #include "coab/implicit/gpu_eval.h"
 #include "raymarch_twin.h"
 
