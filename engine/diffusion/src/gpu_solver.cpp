@@ -296,14 +296,13 @@ Result<std::unique_ptr<GpuDiffusionSolver>> GpuDiffusionSolver::create(
             std::to_string(std::min(lim.max_storage_buffer_range, lim.max_memory_allocation_size)) +
             " bytes per buffer; the grid needs " + std::to_string(largest));
   }
-  if (lim.max_storage_buffers_per_stage < sh::kFineBindingCount ||
-      lim.max_compute_work_group_invocations < sh::kDiffusionReduceSize ||
-      lim.max_compute_work_group_size[0] < sh::kDiffusionReduceSize ||
-      lim.max_compute_work_group_count[2] < static_cast<std::uint32_t>(grid.dims.z)) {
-    return makeError(ErrorCode::kUnsupported,
-                     "GPU diffusion: " + device +
-                         " lacks 9 storage buffers per stage, 256-invocation workgroups or " +
-                         std::to_string(grid.dims.z) + " workgroups in z");
+  // The widest pipeline: the fine kernels' bindings, the reduction's workgroups.
+  COAB_TRY(gpu::checkPipelineSupport(
+      context, {"diffusion_fine", sh::kFineBindingCount, sizeof(sh::DiffusionPush), {}},
+      sh::kDiffusionReduceSize, "GPU diffusion: " + device));
+  if (lim.max_compute_work_group_count[2] < static_cast<std::uint32_t>(grid.dims.z)) {
+    return makeError(ErrorCode::kUnsupported, "GPU diffusion: " + device + " lacks " +
+                                                  std::to_string(grid.dims.z) + " workgroups in z");
   }
   try {
     auto impl = std::make_unique<Impl>(gpu::Context::fromState(context.sharedState()));

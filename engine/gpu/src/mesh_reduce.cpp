@@ -166,24 +166,19 @@ Result<MeshReducer> MeshReducer::create(const Context& context, const MeshReduce
                          " items per invocation (at most " +
                          std::to_string(sh::kMeshReduceMaxItemsPerInvocation) + ")");
   }
-  if (w > limits.max_compute_work_group_size[0] || w > limits.max_compute_work_group_invocations ||
-      w * kPartialBytes > limits.max_compute_shared_memory_bytes) {
+  if (w * kPartialBytes > limits.max_compute_shared_memory_bytes) {
     return makeError(ErrorCode::kUnsupported,
-                     "mesh reduction: the device cannot run workgroups of " + std::to_string(w) +
-                         " invocations with " + std::to_string(w * kPartialBytes) +
-                         " bytes of shared memory");
-  }
-  if (limits.max_storage_buffers_per_stage < sh::kMeshReduceBindingCount) {
-    return makeError(ErrorCode::kUnsupported,
-                     "mesh reduction: the device allows " +
-                         std::to_string(limits.max_storage_buffers_per_stage) +
-                         " storage buffers per shader, " +
-                         std::to_string(sh::kMeshReduceBindingCount) + " are needed");
+                     "mesh reduction: workgroups of " + std::to_string(w) + " invocations need " +
+                         std::to_string(w * kPartialBytes) +
+                         " bytes of shared memory, the device has " +
+                         std::to_string(limits.max_compute_shared_memory_bytes));
   }
   try {
     const std::vector<SpecConstant> spec = {SpecConstant::u32(sh::kMeshReduceSpecWorkgroupSize, w)};
-    auto pass1 = ComputePipeline::create(
-        context, {"mesh_reduce", sh::kMeshReduceBindingCount, sizeof(sh::MeshReducePush), spec});
+    const PipelineDesc pass1_desc{"mesh_reduce", sh::kMeshReduceBindingCount,
+                                  sizeof(sh::MeshReducePush), spec};
+    COAB_TRY(checkPipelineSupport(context, pass1_desc, w, "mesh reduction"));
+    auto pass1 = ComputePipeline::create(context, pass1_desc);
     if (!pass1.ok()) return pass1.error();
     auto combine = ComputePipeline::create(
         context,
