@@ -7,7 +7,8 @@
 // file, output, levels, seconds, stop_reason, backend, points, symmetry_planes, cpu_fallbacks
 // (GPU backend: pools the device refused, scored on the CPU), construction_wins
 // and per_level (subvolumes, sign, mirrored, volume, entropy, chamfer, hausdorff95, score,
-// matched_fraction, visited_fraction, candidates, guard_rejections, construction, seconds).
+// matched_fraction, visited_fraction, candidates, guard_rejections, fidelity_rejections,
+// construction, seconds).
 // Exit codes: 0 ok; 1 the mesh cannot be read or no level could be built, or an output cannot be
 // written; 2 usage (an option out of range, --backend gpu without a usable device).
 #include <cmath>
@@ -54,6 +55,7 @@ nlohmann::json levelJson(const abstraction::LevelReport& l) {
           {"visited_fraction", num(l.visited_fraction)},
           {"candidates", l.candidates},
           {"guard_rejections", l.guard_rejections},
+          {"fidelity_rejections", l.fidelity_rejections},
           {"construction", l.construction},
           {"seconds", num(l.seconds)}};
 }

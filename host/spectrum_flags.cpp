@@ -22,7 +22,14 @@ void addSpectrumFlags(CLI::App* cmd, SpectrumFlags& flags) {
                   "Exponent k of the area term (default 3; paper 1)");
   cmd->add_option("--matched-stop", flags.matched_stop,
                   "Stop when this fraction of the points is matched (default 0.98)");
-  cmd->add_flag("--no-guards", flags.no_guards, "Disable the outer-shell and monotonicity guards");
+  cmd->add_option(
+      "--match-radius", flags.match_radius,
+      "Matched within this fraction of the influence radius R_i (default 0.5; paper 1)");
+  cmd->add_option("--max-fidelity-loss", flags.max_fidelity_loss,
+                  "Reject a subvolume raising the Chamfer distance above (1 + this) times the "
+                  "best level's (default 0.25; 0: off)");
+  cmd->add_flag("--no-guards", flags.no_guards,
+                "Disable every guard (shell, monotonicity, fidelity)");
   cmd->add_flag("--no-beautify", flags.no_beautify, "Keep the basic primitives (no eq. 4 fits)");
   cmd->add_flag("--no-symmetry", flags.no_symmetry, "Do not mirror subvolumes in symmetry planes");
   cmd->add_option("--backend", flags.backend, "cpu (default) or gpu (Vulkan compute)");
@@ -39,6 +46,8 @@ int spectrumOptionsFromFlags(const SpectrumFlags& flags, const char* command,
   options.scoring.area_exponent = flags.area_exponent;
   options.guards = !flags.no_guards;
   if (flags.matched_stop >= 0.0) options.matched_fraction_stop = flags.matched_stop;
+  if (flags.match_radius >= 0.0) options.match_radius = flags.match_radius;
+  if (flags.max_fidelity_loss >= 0.0) options.max_fidelity_loss = flags.max_fidelity_loss;
   options.beautify_faces = !flags.no_beautify;
   options.symmetry = !flags.no_symmetry;
   options.threads = flags.threads;

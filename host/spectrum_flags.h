@@ -26,6 +26,8 @@ struct SpectrumFlags {
   double area_exponent = 3.0;
   bool no_guards = false;
   double matched_stop = -1.0;
+  double match_radius = -1.0;
+  double max_fidelity_loss = -1.0;
   bool no_beautify = false;
   bool no_symmetry = false;
   std::string backend = "cpu";

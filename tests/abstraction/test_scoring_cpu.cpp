@@ -133,6 +133,22 @@ TEST(ScoringCpu, BorderlineSampleGivesBounds) {
   EXPECT_EQ(s.score_hi, s.score);
 }
 
+// Checks the scores against the reference (default options): coverage bit for bit, alpha and the
+// score to rounding (1e-12 relative). Returns how many scores are positive.
+int expectReferenceScores(const ScoringPoints& pts, const std::vector<Primitive>& pool,
+                          const std::vector<CandidateScore>& got) {
+  int nonzero = 0;
+  for (std::size_t i = 0; i < pool.size(); ++i) {
+    const CandidateScore ref = referenceScore(pts, pool[i], {});
+    EXPECT_EQ(got[i].coverage, ref.coverage) << "candidate " << i;
+    EXPECT_NEAR(got[i].alpha_sum, ref.alpha_sum, 1e-12 * ref.alpha_sum + 1e-300)
+        << "candidate " << i;
+    EXPECT_NEAR(got[i].score, ref.score, 1e-12 * ref.score + 1e-300) << "candidate " << i;
+    if (got[i].score > 0.0) ++nonzero;
+  }
+  return nonzero;
+}
+
 TEST(ScoringCpu, MatchesTheReferenceAndCullingChangesNoBit) {
   // The reference (scoring_test_support.h) sums over every point and tests every sphere with
   // implicit::signedDistance and std::exp. The scorer's coverage must be the same bits (the same
@@ -145,13 +161,8 @@ TEST(ScoringCpu, MatchesTheReferenceAndCullingChangesNoBit) {
   const std::vector<CandidateScore> fast = scoreAll(pts, pool, o);
   o.culling = false;
   const std::vector<CandidateScore> full = scoreAll(pts, pool, o);
-  int nonzero = 0;
+  EXPECT_GT(expectReferenceScores(pts, pool, fast), 100);  // the case is not vacuous
   for (std::size_t i = 0; i < pool.size(); ++i) {
-    const CandidateScore ref = referenceScore(pts, pool[i], o);
-    EXPECT_EQ(fast[i].coverage, ref.coverage) << "candidate " << i;
-    EXPECT_NEAR(fast[i].alpha_sum, ref.alpha_sum, 1e-12 * ref.alpha_sum + 1e-300)
-        << "candidate " << i;
-    EXPECT_NEAR(fast[i].score, ref.score, 1e-12 * ref.score + 1e-300) << "candidate " << i;
     EXPECT_EQ(fast[i].score, full[i].score) << "candidate " << i;
     EXPECT_EQ(fast[i].alpha_sum, full[i].alpha_sum) << "candidate " << i;
     EXPECT_EQ(fast[i].coverage, full[i].coverage) << "candidate " << i;
@@ -159,9 +170,7 @@ TEST(ScoringCpu, MatchesTheReferenceAndCullingChangesNoBit) {
     EXPECT_EQ(fast[i].score_hi, full[i].score_hi) << "candidate " << i;
     EXPECT_LE(fast[i].score_lo, fast[i].score);
     EXPECT_GE(fast[i].score_hi, fast[i].score);
-    if (fast[i].score > 0.0) ++nonzero;
   }
-  EXPECT_GT(nonzero, 100);  // the case is not vacuous
 }
 
 TEST(ScoringCpu, ResultsDoNotDependOnTheThreadCount) {
@@ -192,10 +201,33 @@ TEST(ScoringCpu, ZeroImpactsScoreZero) {
   for (double& w : pts.impact)
     w = 0.0;
   const std::vector<Primitive> pool = randomPool(pts, 40, 0.05, 0.3, rng);
+  int covered = 0;
   for (const CandidateScore& s : scoreAll(pts, pool, {})) {
     EXPECT_EQ(s.score, 0.0);
     EXPECT_EQ(s.alpha_sum, 0.0);
+    covered += s.coverage > 0.0;
   }
+  EXPECT_GT(covered, 0);  // the spheres still cover: only the alpha index is empty
+}
+
+TEST(ScoringCpu, PointsWithoutImpactLeaveTheAlphaIndexButStillCover) {
+  // A point with P_i = 0 adds P_i alpha_i = 0 to every sum, so the alpha index leaves it out (a
+  // late level has most points matched, T_i = 0); its sphere still counts for the coverage term.
+  // Zeroing every other impact: the index holds the other half, the coverage is the reference's
+  // bit for bit (every sphere), and alpha agrees with the reference over all points to rounding.
+  Rng rng(31);
+  ScoringPoints pts = pointsOnBoxes(chairBoxes(), 3000, 0.05, rng);
+  std::size_t positive = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    if (i % 2 == 1) pts.impact[i] = 0.0;
+    positive += pts.impact[i] > 0.0;
+  }
+  auto bins = detail::buildPointBins(pts);
+  ASSERT_TRUE(bins.ok());
+  EXPECT_EQ(bins->point_count, positive);
+  const std::vector<Primitive> pool = randomPool(pts, 120, 0.02, 0.4, rng);
+  const std::vector<CandidateScore> fast = scoreAll(pts, pool, {});
+  EXPECT_GT(expectReferenceScores(pts, pool, fast), 60);  // the case is not vacuous
 }
 
 TEST(ScoringCpu, ValidationErrors) {

@@ -1,12 +1,15 @@
 // The level loop (spectrum_builder.h) end to end on hand-made meshes whose abstraction is known:
 // a box is its own most abstract form, an L of two boxes needs two, and the same seed gives the
 // same bytes whatever the thread count. Small pools and grids keep each case well under a second.
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "abstraction/spectrum_test_meshes.h"
+#include "coab/abstraction/fidelity.h"
+#include "coab/abstraction/point_set.h"
 #include "coab/abstraction/spectrum_builder.h"
 #include "coab/implicit/spectrum_file.h"
 #include "coab/mesh/triangle_mesh.h"
@@ -90,6 +93,43 @@ TEST(SpectrumBuilder, SameSeedSameBytesWhateverTheThreads) {
   EXPECT_NE(*ea, *ec);
 }
 
+TEST(SpectrumBuilder, TheFidelityGuardKeepsEveryLaterLevelNearTheBest) {
+  // A table (a top on four legs): the legs come after level 1, one level each or as mirrored
+  // pairs. With max_fidelity_loss = 0.02 no level after the first may have a Chamfer distance
+  // above 1.02 times the lowest before it. The reported distance is the guard's measurement,
+  // reused: recomputed here from the level's geometry with the builder's samples and seeds, it
+  // must be the same bits.
+  mesh::RawMesh raw;
+  addBox(raw, {0.0f, 0.7f, 0.0f}, {1.2f, 0.8f, 0.8f});
+  for (const glm::vec2 c : {glm::vec2(0.0f, 0.0f), glm::vec2(1.1f, 0.0f), glm::vec2(0.0f, 0.7f),
+                            glm::vec2(1.1f, 0.7f)}) {
+    addBox(raw, {c.x, 0.0f, c.y}, {c.x + 0.1f, 0.7f, c.y + 0.1f});
+  }
+  const mesh::TriangleMesh m = meshOf(std::move(raw));
+  SpectrumOptions o = smallOptions();
+  o.max_fidelity_loss = 0.02;
+  SpectrumReport report;
+  Result<implicit::Spectrum> s = buildSpectrum(m, o, &report);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  ASSERT_GE(report.levels.size(), 2u) << report.stop_reason;
+  double best = report.levels[0].chamfer;
+  for (std::size_t k = 1; k < report.levels.size(); ++k) {
+    EXPECT_LE(report.levels[k].chamfer, 1.02 * best) << "level " << k + 1;
+    best = std::min(best, report.levels[k].chamfer);
+  }
+  Result<PointSet> reference = sampleSurface(m, s->transform, o.fidelity_samples, o.seed + 1);
+  ASSERT_TRUE(reference.ok());
+  Result<implicit::AbstractionGeometry> g = implicit::geometryAtLevel(*s, s->levelCount());
+  ASSERT_TRUE(g.ok());
+  Result<PointSet> samples =
+      sampleGeometrySurface(*g, o.fidelity_resolution, o.fidelity_samples, o.seed + 2, o.threads);
+  ASSERT_TRUE(samples.ok());
+  Result<Fidelity> f = measureFidelity(samples->positions, reference->positions);
+  ASSERT_TRUE(f.ok());
+  EXPECT_EQ(f->chamfer, report.levels.back().chamfer);
+  EXPECT_EQ(f->hausdorff95, report.levels.back().hausdorff95);
+}
+
 TEST(SpectrumBuilder, OptionsAreValidated) {
   SpectrumOptions o;
   EXPECT_TRUE(validateSpectrumOptions(o).ok());
@@ -103,6 +143,14 @@ TEST(SpectrumBuilder, OptionsAreValidated) {
   EXPECT_FALSE(validateSpectrumOptions(o).ok());
   o = SpectrumOptions{};
   o.scoring.area_exponent = -1.0;
+  EXPECT_FALSE(validateSpectrumOptions(o).ok());
+  o = SpectrumOptions{};
+  o.match_radius = 0.0;
+  EXPECT_FALSE(validateSpectrumOptions(o).ok());
+  o.match_radius = 1.5;
+  EXPECT_FALSE(validateSpectrumOptions(o).ok());
+  o = SpectrumOptions{};
+  o.max_fidelity_loss = -0.1;
   EXPECT_FALSE(validateSpectrumOptions(o).ok());
   o = SpectrumOptions{};
   o.backend = Backend::kGpu;  // without a context

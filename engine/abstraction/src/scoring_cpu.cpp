@@ -164,9 +164,22 @@ Bound boundOf(const PointBins& b, std::size_t begin, std::size_t end) {
 
 }  // namespace
 
-Result<PointBins> buildPointBins(const ScoringPoints& points) {
+Result<PointBins> buildPointBins(const ScoringPoints& all) {
   try {
     PointBins b;
+    // Only the points with P_i > 0: the others add P_i alpha_i = 0 whatever the candidate. The
+    // bins keep the points' relative order, so the kept points are summed in index order. When
+    // no impact is positive, point 0 stays (it adds exact zeros too): the index is never empty.
+    ScoringPoints points;
+    auto keep = [&](std::size_t i) {
+      points.positions.push_back(all.positions[i]);
+      points.radius.push_back(all.radius[i]);
+      points.impact.push_back(all.impact[i]);
+    };
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      if (all.impact[i] > 0.0) keep(i);
+    }
+    if (points.size() == 0) keep(0);
     const std::size_t n = points.size();
     glm::dvec3 lo = points.positions[0], hi = points.positions[0];
     double max_radius = 0.0;

@@ -2,11 +2,12 @@
 // per level by setPoints and shared by the CPU specification (scoring_cpu.cpp) and the GPU driver
 // (scoring_gpu.cpp), and the fast exact evaluators both use.
 //
-//  - PointBins: the points sorted into a uniform grid of cells grouped in blocks of
-//    kBlockCells^3 cells. The sum of eq. 2 runs over the points in this sorted order (blocks,
-//    then cells, then points, each in increasing index; see kLanes); a block or cell is skipped
-//    when the distance from its centre to the surface exceeds its bound (max |x_j - c| + R_j),
-//    which proves that every point in it has d_j > R_j (the distance is 1-Lipschitz), so
+//  - PointBins: the points with P_i > 0 (the others add exact zeros to every sum, and in a late
+//    level most points are matched, with T_i = 0) sorted into a uniform grid of cells grouped in
+//    blocks of kBlockCells^3 cells. The sum of eq. 2 runs over the points in this sorted order
+//    (blocks, then cells, then points, each in increasing index; see kLanes); a block or cell is
+//    skipped when the distance from its centre to the surface exceeds its bound (max |x_j - c| +
+//    R_j), which proves that every point in it has d_j > R_j (the distance is 1-Lipschitz), so
 //    skipping adds exact zeros and changes no bit of the sum.
 //  - CoverageGrid: a uniform grid over the influence spheres (exact duplicates removed). Each
 //    cell is full (inside one sphere shrunk by the borderline margin: every sample there is

@@ -15,6 +15,7 @@
 #include <memory>
 #include <new>
 #include <numeric>
+#include <span>
 #include <string>
 #include <thread>
 
@@ -170,7 +171,11 @@ class Builder {
   bool intersectsG(const implicit::Primitive& p) const;
   bool isSelfSymmetric(const implicit::Subvolume& s, const CompiledSubvolume& cs) const;
   double normalizedVolume(double volume) const;
-  Status measureLevel(implicit::Spectrum& spectrum, LevelReport& level);
+  // Fidelity (fidelity.h) of the geometry made of `elements`; kEmpty when it has no surface at
+  // the fidelity resolution.
+  Result<Fidelity> fidelityOf(std::span<const Element> elements) const;
+  // Fills the level's fidelity fields for the geometry of elements_ (the spectrum so far).
+  Status measureLevel(LevelReport& level);
 
   // One iteration: finds, checks and applies one element. `level_one` while level 1 is built.
   // Returns false (with `stop` set) when the spectrum ends.
@@ -192,7 +197,7 @@ class Builder {
   diffusion::GridSpec grid_;
   std::vector<glm::dvec3> centers_;
   std::vector<FieldValue> cell_f_;
-  std::vector<std::uint8_t> covered_;
+  std::vector<std::uint8_t> covered_;  // cell centres within match_radius * R_i of a point
   std::unique_ptr<diffusion::DiffusionSolver> solver_;
   std::unique_ptr<CandidateScorer> scorer_;
   std::unique_ptr<CandidateScorer> cpu_fallback_;  // GPU backend: for pools the device refuses
@@ -203,7 +208,12 @@ class Builder {
   std::vector<Element> elements_;
   double first_score_ = 0.0;
   int wins_[kConstructionCount] = {};
-  PointSet reference_;  // fidelity samples of the original
+  PointSet reference_;          // fidelity samples of the original
+  double best_chamfer_ = -1.0;  // the lowest Chamfer distance of the levels so far; -1: none
+  // The fidelity guard's measurement of the geometry of the first `checked_elements_` elements,
+  // reused by measureLevel (the same geometry, samples and seed give the same numbers).
+  std::size_t checked_elements_ = 0;
+  Fidelity checked_;
 };
 
 Status Builder::prepare(SpectrumReport& report) {
@@ -298,13 +308,13 @@ Status Builder::prepare(SpectrumReport& report) {
   return Status::Ok();
 }
 
-// Which cell centres lie inside some influence sphere (step 2's "matched" test).
+// Which cell centres lie inside some sphere of radius match_radius * R_i (step 2's "matched").
 void Builder::computeCovered() {
   std::fill(covered_.begin(), covered_.end(), std::uint8_t{0});
   const double h = grid_.cell_size;
   for (std::size_t i = 0; i < m_.size(); ++i) {
     const glm::dvec3& x = m_.positions[i];
-    const double r = radius_[i];
+    const double r = o_.match_radius * radius_[i];
     const glm::ivec3 lo = glm::clamp(glm::ivec3(glm::floor((x - r - grid_.origin) / h - 0.5)),
                                      glm::ivec3(0), grid_.dims - 1);
     const glm::ivec3 hi = glm::clamp(glm::ivec3(glm::ceil((x + r - grid_.origin) / h - 0.5)),
@@ -374,7 +384,7 @@ Status Builder::computeWeights(std::vector<double>& at, bool& all_zero) {
 double Builder::matchedFraction(const std::vector<FieldValue>& point_f) const {
   double matched = 0.0;
   for (std::size_t i = 0; i < m_.size(); ++i) {
-    if (point_f[i].f != kInf && point_f[i].distance() <= radius_[i]) {
+    if (point_f[i].f != kInf && point_f[i].distance() <= o_.match_radius * radius_[i]) {
       matched += m_.weights[i];
     }
   }
@@ -487,18 +497,30 @@ double Builder::normalizedVolume(double volume) const {
   return std::clamp(volume / box_volume_, 1e-9, 1.0);
 }
 
-Status Builder::measureLevel(implicit::Spectrum& spectrum, LevelReport& level) {
-  if (o_.fidelity_samples <= 0) return Status::Ok();
-  Result<implicit::AbstractionGeometry> g =
-      implicit::geometryAtLevel(spectrum, spectrum.levelCount());
+Result<Fidelity> Builder::fidelityOf(std::span<const Element> elements) const {
+  Result<implicit::AbstractionGeometry> g = implicit::AbstractionGeometry::build(elements);
   if (!g.ok()) return g.error();
   Result<PointSet> s = sampleGeometrySurface(*g, o_.fidelity_resolution, o_.fidelity_samples,
                                              o_.seed + 2, o_.threads);
-  if (!s.ok()) return Status::Ok();  // no surface at this resolution: fidelity stays -1
-  Result<Fidelity> f = measureFidelity(s->positions, reference_.positions);
-  if (!f.ok()) return f.error();
-  level.chamfer = f->chamfer;
-  level.hausdorff95 = f->hausdorff95;
+  if (!s.ok()) return s.error();
+  return measureFidelity(s->positions, reference_.positions);
+}
+
+// The spectrum's levels hold exactly elements_, in order, so the level's geometry is theirs.
+Status Builder::measureLevel(LevelReport& level) {
+  if (o_.fidelity_samples <= 0) return Status::Ok();
+  Fidelity f = checked_;
+  if (checked_elements_ != elements_.size()) {
+    Result<Fidelity> r = fidelityOf(elements_);
+    if (!r.ok()) {
+      if (r.error().code == ErrorCode::kEmpty) return Status::Ok();  // no surface: stays -1
+      return r.error();
+    }
+    f = *r;
+  }
+  level.chamfer = f.chamfer;
+  level.hausdorff95 = f.hausdorff95;
+  if (best_chamfer_ < 0.0 || f.chamfer < best_chamfer_) best_chamfer_ = f.chamfer;
   return Status::Ok();
 }
 
@@ -601,6 +623,9 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     return false;
   };
   int tries = 0;
+  // Rejections of this iteration by guard, for the stop reason: hidden, monotonicity, explained
+  // shell, fidelity.
+  int rejected_by[4] = {};
   for (std::size_t rank = 0; rank < order.size() && tries < o_.max_guard_tries; ++rank) {
     const std::uint32_t ci = order[rank];
     if (!(scores[ci].score > 0.0)) break;
@@ -671,10 +696,12 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
         changed += shell_after[c] != shell_before[c];
       if (static_cast<double>(changed) < o_.hidden_fraction * static_cast<double>(shell_count)) {
         ++level.guard_rejections;
+        ++rejected_by[0];
         continue;  // hidden: changes nothing an outside observer sees
       }
       if (matchedFraction(point_new) < matched_before) {
         ++level.guard_rejections;
+        ++rejected_by[1];
         continue;  // lowers the matched fraction of M
       }
       if (o_.min_new_shell_matched > 0.0) {
@@ -688,8 +715,23 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
         if (fresh > 0 && static_cast<double>(fresh_matched) <
                              o_.min_new_shell_matched * static_cast<double>(fresh)) {
           ++level.guard_rejections;
+          ++rejected_by[2];
           continue;  // the exterior surface it creates is mostly where the model is not
         }
+      }
+      if (o_.max_fidelity_loss > 0.0 && best_chamfer_ > 0.0) {
+        std::vector<Element> with = elements_;
+        with.push_back(element);
+        Result<Fidelity> f = fidelityOf(with);
+        if (!f.ok() && f.error().code != ErrorCode::kEmpty) return f.error();
+        if (!f.ok() || f->chamfer > (1.0 + o_.max_fidelity_loss) * best_chamfer_) {
+          ++level.guard_rejections;
+          ++level.fidelity_rejections;
+          ++rejected_by[3];
+          continue;  // moves the abstraction away from the model
+        }
+        checked_elements_ = with.size();
+        checked_ = *f;
       }
     }
 
@@ -718,7 +760,10 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     ++wins_[static_cast<int>(candidates[ci].construction)];
     return true;
   }
-  stop = "no candidate passed the guards";
+  stop = "no candidate passed the guards (" + std::to_string(tries) + " tried: hidden " +
+         std::to_string(rejected_by[0]) + ", monotonicity " + std::to_string(rejected_by[1]) +
+         ", explained shell " + std::to_string(rejected_by[2]) + ", fidelity " +
+         std::to_string(rejected_by[3]) + ")";
   return false;
 }
 
@@ -764,7 +809,7 @@ Result<implicit::Spectrum> Builder::run(SpectrumReport& report, const SpectrumPr
     for (std::size_t i = 0; i < m_.size(); ++i)
       visited += visited_[i] ? m_.weights[i] : 0.0;
     lr.visited_fraction = visited;
-    COAB_TRY(measureLevel(spectrum, lr));
+    COAB_TRY(measureLevel(lr));
     lr.seconds = secondsSince(tl);
     report.levels.push_back(lr);
     if (progress) progress(level, -1, report);
@@ -809,6 +854,12 @@ Status validateSpectrumOptions(const SpectrumOptions& o) {
   }
   if (!(o.matched_fraction_stop > 0.0 && o.matched_fraction_stop <= 1.0)) {
     return bad("matched fraction stop must be in (0, 1]");
+  }
+  if (!(o.match_radius > 0.0 && o.match_radius <= 1.0)) {
+    return bad("match radius must be in (0, 1]");
+  }
+  if (!(o.max_fidelity_loss >= 0.0 && o.max_fidelity_loss <= 100.0)) {
+    return bad("maximum fidelity loss must be in [0, 100]");
   }
   if (!(o.min_relative_score >= 0.0 && o.min_relative_score < 1.0)) {
     return bad("minimum relative score must be in [0, 1)");

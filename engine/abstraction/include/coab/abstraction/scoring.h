@@ -13,9 +13,10 @@
 // the samples s with |s - x_i| <= R_i for some i, over the total area of all samples.
 //
 // The CPU path (scoring_cpu.cpp) is the specification, in double precision: alpha sums over a
-// uniform grid of the points that skips only cells proven to add zero, in a fixed order (8 lanes
-// by point index, see engine/abstraction/src/scoring_index.h), with exp evaluated by a
-// polynomial within 4 ulp and (d / R)^2 as d^2 / R^2; coverage by an exact grid of the spheres.
+// uniform grid of the points with P_i > 0 that skips only cells proven to add zero, in a fixed
+// order (8 lanes by point index, see engine/abstraction/src/scoring_index.h), with exp evaluated
+// by a polynomial within 4 ulp and (d / R)^2 as d^2 / R^2; coverage by an exact grid of the
+// spheres (of every point, whatever its P_i).
 // Results are deterministic: the same bits for any thread count and on every x86-64 instruction
 // set (SSE2, AVX2, AVX-512 kernels are chosen at load time and use no fused multiply-add).
 //

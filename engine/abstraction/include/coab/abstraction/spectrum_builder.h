@@ -7,8 +7,9 @@
 // exact offset along the face gradient), not |F| / L_G: the global bound L_G is the largest of
 // every face's, and one steep face would make every estimate near zero.
 //  2. surface cells of G on the diffusion grid (a sign change to a face neighbour, or
-//     |F_G(centre)| / |grad| < h / 2), matched (T = 0) when the centre lies inside some influence
-//     sphere |c - x_i| <= R_i, else unmatched (T = 1);
+//     |F_G(centre)| / |grad| < h / 2), matched (T = 0) when the centre lies inside some shrunk
+//     influence sphere |c - x_i| <= m R_i (m = `match_radius`, 0.5; the paper's rule is m = 1),
+//     else unmatched (T = 1);
 //  3. the multigrid diffusion (coab/diffusion) with those Dirichlet cells;
 //  4. T_i by triquadratic interpolation, T_i = 1 for unclaimed points (F_G(x_i) / |grad| > R_i),
 //     P_i = A_i T_i / sum_j A_j T_j (eq. 1); on the first iteration T_i = 1;
@@ -21,12 +22,18 @@
 //     |F_s(x_i)| / |grad F_s|), then the guards: the outer-shell guard (the subvolume must change
 //     at least 1 in 1,000 of G's exterior surface cells, the exterior found by flood fill from the
 //     grid border) and the monotonicity guard (it must not lower the matched fraction of M, a
-//     point being matched when |F_G(x_i)| / |grad| <= R_i), and a third, not in DESIGN.md, the
+//     point being matched when |F_G(x_i)| / |grad| <= m R_i), and two not in DESIGN.md: the
 //     explained-shell guard: of the exterior surface cells the subvolume creates (exterior surface
 //     after, not before), at least `min_new_shell_matched` must be matched. Without it a block
 //     under a chair's seat, whose faces pass through the four legs and the rails, beat every
-//     single leg, and its empty sides stayed for the rest of the spectrum. All three run with
-//     `guards`; a candidate that fails one is replaced by the next best, up to `max_guard_tries`;
+//     single leg, and its empty sides stayed for the rest of the spectrum; and, after level 1, the
+//     fidelity guard: the geometry with the subvolume, measured as the level report measures it
+//     (fidelity.h), must have a Chamfer distance at most (1 + `max_fidelity_loss`) times the
+//     lowest of the levels so far. Without it a negative box inside a chair's seat hollowed the
+//     seat to a skin thinner than a cell: every seat point stayed near the skin, so the
+//     monotonicity guard passed, while the seat vanished from the tessellation (Chamfer 0.006 to
+//     0.027, scopia_chair4). All run with `guards`; a candidate that fails one is replaced by the
+//     next best, up to `max_guard_tries`;
 //  9. the element (mirrored in the symmetry plane when one was found and the subvolume is not
 //     itself symmetric) is rounded to float32 as the files store it and added to G; points whose
 //     influence sphere meets its surface take it as parent when it is the smaller (R_i = min(R_i,
@@ -82,12 +89,19 @@ struct SpectrumOptions {
   ScoringOptions scoring;      // scoring.area_exponent: k = 3 (paper: 1)
   BeautifyOptions beautify;
   bool beautify_faces = true;  // false: subvolumes are the basic primitives
-  bool guards = true;          // outer-shell and monotonicity guards
+  bool guards = true;          // every guard of step 8 (and the fidelity guard)
   bool symmetry = true;        // mirrored pairs in a global symmetry plane
   int max_guard_tries = 20;
   double visited_fraction = 0.75;
   int max_level_one_subvolumes = 32;
   double matched_fraction_stop = 0.98;
+  // Matched means within match_radius * R_i (cells of step 2, the matched fraction of the guard
+  // and the stop); (0, 1]. 0.5 by default, a measured departure (docs/SPECTRA.md); paper: 1.
+  double match_radius = 0.5;
+  // Fidelity guard (a measured departure, docs/SPECTRA.md): a later level may not raise the
+  // Chamfer distance above (1 + this) times the lowest of the levels so far; 0 disables it (so
+  // do fidelity_samples = 0 and guards = false). In [0, 100].
+  double max_fidelity_loss = 0.25;
   double min_relative_score = 1e-3;
   double min_volume = 1e-5;
   int max_levels = 24;
@@ -117,7 +131,8 @@ struct LevelReport {
   double visited_fraction = 0.0;
   int candidates = 0;  // candidates scored for the level's last element
   int guard_rejections = 0;
-  std::string construction;  // constructionName of the level's last element
+  int fidelity_rejections = 0;  // of guard_rejections, by the fidelity guard
+  std::string construction;     // constructionName of the level's last element
   double seconds = 0.0;
 };
 
