@@ -24,9 +24,10 @@
 //     grid border) and the monotonicity guard (it must not lower the matched fraction of M, a
 //     point being matched when |F_G(x_i)| / |grad| <= m R_i), and two not in DESIGN.md: the
 //     explained-shell guard: of the exterior surface cells the subvolume creates (exterior surface
-//     after, not before), at least `min_new_shell_matched` must be matched. Without it a block
-//     under a chair's seat, whose faces pass through the four legs and the rails, beat every
-//     single leg, and its empty sides stayed for the rest of the spectrum; and, after level 1, the
+//     after, not before), at least `min_new_shell_matched` must be matched (a centre within m R_i
+//     of a point, as in step 2). Without it a block under a chair's seat, whose faces pass through
+//     the four legs and the rails, beat every single leg, and its empty sides stayed for the rest
+//     of the spectrum; and, after level 1, the
 //     fidelity guard: the geometry with the subvolume, measured as the level report measures it
 //     (fidelity.h), must have a Chamfer distance at most (1 + `max_fidelity_loss`) times the
 //     lowest of the levels so far. Without it a negative box inside a chair's seat hollowed the
@@ -43,7 +44,8 @@
 // level is one iteration. Stopping rules, in the order tested: the matched fraction reaches
 // `matched_fraction_stop`; sum A_i T_i = 0; no candidate; the best score under
 // `min_relative_score` of level 1's first; a subvolume's normalized volume under `min_volume`; no
-// candidate passing the guards; `max_levels` levels.
+// candidate passing the guards (the reason counts the tries each guard rejected); `max_levels`
+// levels.
 //
 // Normalized volume (eq. 6): the beautified subvolume's volume (the fraction of a 24^3 midpoint
 // lattice over its clip box where F_s < 0, times the box's volume) over the model's box volume
