@@ -623,9 +623,14 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     return false;
   };
   int tries = 0;
-  // Rejections of this iteration by guard, for the stop reason: hidden, monotonicity, explained
-  // shell, fidelity.
+  // Rejections of this iteration by guard, for the stop reason, and of the level in its report.
+  enum Guard { kHidden, kMonotonicity, kExplainedShell, kFidelity };
   int rejected_by[4] = {};
+  auto reject = [&](Guard guard) {
+    ++rejected_by[guard];
+    ++level.guard_rejections;
+    if (guard == kFidelity) ++level.fidelity_rejections;
+  };
   for (std::size_t rank = 0; rank < order.size() && tries < o_.max_guard_tries; ++rank) {
     const std::uint32_t ci = order[rank];
     if (!(scores[ci].score > 0.0)) break;
@@ -695,13 +700,11 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
       for (std::size_t c = 0; c < shell_after.size(); ++c)
         changed += shell_after[c] != shell_before[c];
       if (static_cast<double>(changed) < o_.hidden_fraction * static_cast<double>(shell_count)) {
-        ++level.guard_rejections;
-        ++rejected_by[0];
+        reject(kHidden);
         continue;  // hidden: changes nothing an outside observer sees
       }
       if (matchedFraction(point_new) < matched_before) {
-        ++level.guard_rejections;
-        ++rejected_by[1];
+        reject(kMonotonicity);
         continue;  // lowers the matched fraction of M
       }
       if (o_.min_new_shell_matched > 0.0) {
@@ -714,8 +717,7 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
         }
         if (fresh > 0 && static_cast<double>(fresh_matched) <
                              o_.min_new_shell_matched * static_cast<double>(fresh)) {
-          ++level.guard_rejections;
-          ++rejected_by[2];
+          reject(kExplainedShell);
           continue;  // the exterior surface it creates is mostly where the model is not
         }
       }
@@ -725,9 +727,7 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
         Result<Fidelity> f = fidelityOf(with);
         if (!f.ok() && f.error().code != ErrorCode::kEmpty) return f.error();
         if (!f.ok() || f->chamfer > (1.0 + o_.max_fidelity_loss) * best_chamfer_) {
-          ++level.guard_rejections;
-          ++level.fidelity_rejections;
-          ++rejected_by[3];
+          reject(kFidelity);
           continue;  // moves the abstraction away from the model
         }
         checked_elements_ = with.size();
@@ -761,9 +761,10 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     return true;
   }
   stop = "no candidate passed the guards (" + std::to_string(tries) + " tried: hidden " +
-         std::to_string(rejected_by[0]) + ", monotonicity " + std::to_string(rejected_by[1]) +
-         ", explained shell " + std::to_string(rejected_by[2]) + ", fidelity " +
-         std::to_string(rejected_by[3]) + ")";
+         std::to_string(rejected_by[kHidden]) + ", monotonicity " +
+         std::to_string(rejected_by[kMonotonicity]) + ", explained shell " +
+         std::to_string(rejected_by[kExplainedShell]) + ", fidelity " +
+         std::to_string(rejected_by[kFidelity]) + ")";
   return false;
 }
 

@@ -216,15 +216,16 @@ Result<ViewerChange> applyViewerAction(ViewerState& s, const ViewerAction& actio
     }
     case ViewerActionKind::kScreenshot:
       break;
-    case ViewerActionKind::kEscape:
+    case ViewerActionKind::kEscape: {
       if (s.selected == kSelectNone) {
         s.quit = true;
         break;
       }
-      s.selected = kSelectNone;
-      change.selection = change.camera = true;
-      change.message = "no instance selected";
-      break;
+      ViewerAction deselect;
+      deselect.kind = ViewerActionKind::kSelect;
+      deselect.n = kSelectNone;
+      return applyViewerAction(s, deselect, views);
+    }
     case ViewerActionKind::kQuit:
       s.quit = true;
       break;

@@ -22,9 +22,9 @@
 // selected instance is tinted blue.
 //
 // A script (options.script: actions, e.g. parseViewerScript's of viewer_controls.h's syntax)
-// runs one command per frame after the
-// first frame is shown, so a session can be driven without input (tests, recordings); a
-// screenshot command captures the window after every earlier command has taken effect.
+// runs one command per frame after the first frame is shown, so a session can be driven without
+// input (tests, recordings); a screenshot command captures the window after every earlier command
+// has taken effect.
 #pragma once
 
 #include <filesystem>
@@ -83,9 +83,8 @@ struct ViewerEvent {
 // Opens the window on `scene` and runs until the user quits, the window is closed, the script
 // quits or max_frames frames were shown. Events go to `on_event` (may be empty), on the calling
 // thread. Errors: kInvalidArgument (options out of range, an invalid scene, an unknown view),
-// kUnsupported (no window system: GLFW
-// cannot open a display, e.g. DISPLAY unset; Vulkan cannot present to it),
-// kGpuUnavailable (no Vulkan device), kGpuError, and render errors.
+// kUnsupported (no window system: GLFW cannot open a display, e.g. DISPLAY unset; Vulkan cannot
+// present to it), kGpuUnavailable (no Vulkan device), kGpuError, and render errors.
 Status runViewer(const implicit::Scene& scene, const ViewerOptions& options,
                  const std::function<void(const ViewerEvent&)>& on_event);
 
