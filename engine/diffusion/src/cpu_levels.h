@@ -110,7 +110,7 @@ void fineResidualRestrict(const FineLevel& f, CoarseLevel& coarse, int z);
 void fineProlongAdd(FineLevel& f, const CoarseLevel& coarse, int z);
 // sum r * z over the plane (double).
 double fineDotRZ(const FineLevel& f, int z);
-// p = z + beta * p on the plane.
+// p = z + beta * p on the plane; beta = 0 gives z + 0 without reading p (p may hold anything).
 void fineUpdateP(FineLevel& f, int z, float beta);
 // sum p * (A p) over the free cells of the plane (double), A the level-0 operator.
 double fineDotPAp(const FineLevel& f, int z);

@@ -1,7 +1,9 @@
 // The diffusion voxel grid over a model's bounding box and the checks on grids and boundary
 // conditions (see coab/diffusion/grid.h; DESIGN.md section 5, step 2).
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include "coab/diffusion/grid.h"
@@ -99,6 +101,18 @@ Status validateBoundaryConditions(const GridSpec& grid, const BoundaryConditions
                          " and values " + std::to_string(bc.values.size()) +
                          " entries; the grid has " + std::to_string(n) + " cells");
   }
+  // Fast pass: a branch-free scan (it vectorizes) that only says whether a bad cell exists; the
+  // loop below then finds the first one for the message. A float is finite when its exponent
+  // bits are not all ones.
+  const std::uint8_t* mask = bc.mask.data();
+  const float* values = bc.values.data();
+  std::uint32_t bad = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t exponent = std::bit_cast<std::uint32_t>(values[i]) & 0x7f800000u;
+    bad |= static_cast<std::uint32_t>(mask[i] != 0) &
+           static_cast<std::uint32_t>(exponent == 0x7f800000u);
+  }
+  if (bad == 0) return Status::Ok();
   for (std::size_t i = 0; i < n; ++i) {
     if (bc.mask[i] != 0 && !std::isfinite(bc.values[i])) {
       return makeError(ErrorCode::kInvalidArgument,

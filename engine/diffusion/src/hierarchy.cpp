@@ -21,12 +21,10 @@ namespace coab::diffusion::detail {
 
 namespace {
 
-constexpr int kDirs[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-
 struct CellSums {
   bool active = false;
   float leak = 0.0f;
-  float face[6] = {0, 0, 0, 0, 0, 0};  // crossing couplings per direction (order of kDirs)
+  float face[6] = {0, 0, 0, 0, 0, 0};  // crossing couplings: +x, -x, +y, -y, +z, -z
 };
 
 void store(CoarseLevel& coarse, std::size_t i, const CellSums& s, float lambda) {
@@ -50,20 +48,23 @@ void store(CoarseLevel& coarse, std::size_t i, const CellSums& s, float lambda) 
 
 }  // namespace
 
-void buildFromFine(const FineLevel& f, CoarseLevel& coarse, int cz) {
+COAB_KERNEL void buildFromFine(const FineLevel& f, CoarseLevel& coarse, int cz) {
   const Padded& g = f.g;
   const Padded& cg = coarse.g;
   const std::ptrdiff_t px = g.px, pp = g.pp;
-  // Per coarse cell of the row: any free child; Dirichlet faces; crossing free-free faces per
-  // direction (order of kDirs). Counted over the fine rows of the 2 x 2 block of rows; ghost
-  // cells of the mask are 0, so faces out of the grid count nowhere.
-  struct Counts {
-    int active, leak, face[6];
-  };
-  std::array<Counts, kMaxCellsPerAxis> counts;
+  // The children of coarse cell X along a fine row are fine cells 2X and 2X + 1 (the second one
+  // missing at the end of an odd row: there the loop reads a ghost, whose mask is 0). Per
+  // coarse cell, summed over its rows: any free child; Dirichlet faces (in-grid neighbours that
+  // are not free); crossing free-free faces per direction (the order of CellSums::face). A child
+  // crosses the block's -x face when it is even, +x when odd; the same in y and z by the row's b
+  // and c.
+  std::array<int, kMaxCellsPerAxis> active, leak, face[6];
+  const int cnx = cg.nx;
   for (int cy = 0; cy < cg.ny; ++cy) {
-    for (int cx = 0; cx < cg.nx; ++cx)
-      counts[cx] = Counts{0, 0, {0, 0, 0, 0, 0, 0}};
+    active.fill(0);
+    leak.fill(0);
+    for (auto& fc : face)
+      fc.fill(0);
     for (int c = 0; c < 2; ++c) {
       const int fz = 2 * cz + c;
       if (fz >= g.nz) continue;
@@ -72,31 +73,35 @@ void buildFromFine(const FineLevel& f, CoarseLevel& coarse, int cz) {
         if (fy >= g.ny) continue;
         const std::uint8_t* m = f.free.data() + g.at(0, fy, fz);
         const int d_row = 6 - (fy == 0) - (fy == g.ny - 1) - (fz == 0) - (fz == g.nz - 1);
-        for (int fx = 0; fx < g.nx; ++fx) {
-          const int self = m[fx];
-          const int xp = m[fx + 1], xm = m[fx - 1], yp = m[fx + px], ym = m[fx - px];
-          const int zp = m[fx + pp], zm = m[fx - pp];
-          const int d = d_row - (fx == 0) - (fx == g.nx - 1);
-          const int odd_x = fx & 1;
-          Counts& k = counts[fx >> 1];
-          k.active |= self;
-          k.leak += self * (d - (xp + xm + yp + ym + zp + zm));
-          k.face[0] += self * xp * odd_x;
-          k.face[1] += self * xm * (1 - odd_x);
-          k.face[2] += self * yp * b;
-          k.face[3] += self * ym * (1 - b);
-          k.face[4] += self * zp * c;
-          k.face[5] += self * zm * (1 - c);
+        // In-grid neighbours of fine cell fx of this row; ghost cells of the mask are 0, so
+        // faces out of the grid count nowhere.
+        auto degree = [&](int fx) { return d_row - (fx == 0) - (fx == g.nx - 1); };
+        for (int X = 0; X < cnx; ++X) {
+          const int f0 = 2 * X, f1 = 2 * X + 1;
+          const int s0 = m[f0], s1 = m[f1];  // m[f1] is a ghost (0) past an odd row's end
+          const int n0 = m[f0 - 1] + m[f0 + 1] + m[f0 - px] + m[f0 + px] + m[f0 - pp] + m[f0 + pp];
+          const int n1 = m[f1 - 1] + m[f1 + 1] + m[f1 - px] + m[f1 + px] + m[f1 - pp] + m[f1 + pp];
+          active[X] |= s0 | s1;
+          leak[X] += s0 * (degree(f0) - n0) + s1 * (degree(f1) - n1);
+          face[0][X] += s1 * m[f1 + 1];
+          face[1][X] += s0 * m[f0 - 1];
+          const int yp = s0 * m[f0 + px] + s1 * m[f1 + px];
+          const int ym = s0 * m[f0 - px] + s1 * m[f1 - px];
+          const int zp = s0 * m[f0 + pp] + s1 * m[f1 + pp];
+          const int zm = s0 * m[f0 - pp] + s1 * m[f1 - pp];
+          face[2][X] += b * yp;
+          face[3][X] += (1 - b) * ym;
+          face[4][X] += c * zp;
+          face[5][X] += (1 - c) * zm;
         }
       }
     }
-    for (int cx = 0; cx < cg.nx; ++cx) {
-      const Counts& k = counts[cx];
+    for (int cx = 0; cx < cnx; ++cx) {
       CellSums s;
-      s.active = k.active != 0;
-      s.leak = static_cast<float>(k.leak);
+      s.active = active[cx] != 0;
+      s.leak = static_cast<float>(leak[cx]);
       for (int d = 0; d < 6; ++d)
-        s.face[d] = static_cast<float>(k.face[d]);
+        s.face[d] = static_cast<float>(face[d][cx]);
       store(coarse, cg.at(cx, cy, cz), s, kLeakFromFine);
     }
   }
@@ -117,14 +122,15 @@ void buildFromCoarse(const CoarseLevel& c, CoarseLevel& coarse, int cz) {
             if (c.diag[i] == 0.0f) continue;
             s.active = true;
             s.leak += c.leak[i];
-            // Couplings of child i in the order of kDirs; ghosts hold 0.
-            const float w[6] = {c.wx[i],        c.wx[i - 1], c.wy[i],
-                                c.wy[i - g.px], c.wz[i],     c.wz[i - g.pp]};
-            for (int d = 0; d < 6; ++d) {
-              if (w[d] == 0.0f) continue;
-              const int nx = fx + kDirs[d][0], ny = fy + kDirs[d][1], nz = fz + kDirs[d][2];
-              if ((nx >> 1) != cx || (ny >> 1) != cy || (nz >> 1) != cz) s.face[d] += w[d];
-            }
+            // Couplings of child i, in the order of CellSums::face (ghosts hold 0). The +x face of
+            // the child leaves the block when the child is odd in x (a = 1), the -x face when it is
+            // even; the same in y (b) and z (cc).
+            if (a == 1) s.face[0] += c.wx[i];
+            if (a == 0) s.face[1] += c.wx[i - 1];
+            if (b == 1) s.face[2] += c.wy[i];
+            if (b == 0) s.face[3] += c.wy[i - g.px];
+            if (cc == 1) s.face[4] += c.wz[i];
+            if (cc == 0) s.face[5] += c.wz[i - g.pp];
           }
         }
       }

@@ -85,9 +85,10 @@ struct CpuDiffusionSolver::Impl {
   detail::ThreadPool pool;
   detail::PlanePipeline pipeline;
   FineLevel fine;
-  std::vector<CoarseLevel> coarse;  // coarse[0] is level 1; the last one has one cell
-  std::vector<double> plane_sum;    // per fine plane: deterministic dot products
-  std::vector<float> solution;      // last solution, grid order
+  std::vector<CoarseLevel> coarse;       // coarse[0] is level 1; the last one has one cell
+  std::vector<double> plane_sum;         // per fine plane: deterministic dot products
+  std::vector<std::size_t> plane_count;  // per fine plane: Dirichlet cells
+  std::vector<float> solution;           // last solution, grid order
   bool has_solution = false;
   int nu = 2;
 
@@ -101,6 +102,7 @@ struct CpuDiffusionSolver::Impl {
     fine.z.assign(fine.g.size, 0.0f);
     fine.p.assign(fine.g.size, 0.0f);
     plane_sum.assign(static_cast<std::size_t>(grid.dims.z), 0.0);
+    plane_count.assign(static_cast<std::size_t>(grid.dims.z), 0);
     coarse.clear();
     int nx = grid.dims.x, ny = grid.dims.y, nz = grid.dims.z;
     while (nx > 1 || ny > 1 || nz > 1) {
@@ -288,9 +290,29 @@ Status CpuDiffusionSolver::solve(const BoundaryConditions& bc, Solution& out) {
     out.report = SolveReport{};
     out.report.levels = 1 + static_cast<int>(im.coarse.size());
 
-    std::size_t dirichlet = 0;
-    for (std::uint8_t m : bc.mask)
-      dirichlet += m != 0 ? 1 : 0;
+    // Level 0 from the boundary conditions (one plane per task), counting the Dirichlet cells.
+    // r, z and p need no clearing: the first pass writes r and z on every cell before reading
+    // them, and the first p = z + beta p takes beta = 0 without reading p.
+    const auto t_setup = std::chrono::steady_clock::now();
+    im.forPlanes(g.nz, [&](int z) {
+      std::size_t count = 0;
+      for (int y = 0; y < g.ny; ++y) {
+        const std::size_t i0 = grid_.index(0, y, z), j0 = g.at(0, y, z);
+        const std::uint8_t* __restrict mask = bc.mask.data() + i0;
+        const float* __restrict values = bc.values.data() + i0;
+        std::uint8_t* __restrict free = f.free.data() + j0;
+        double* __restrict xv = f.x.data() + j0;
+        for (int x = 0; x < g.nx; ++x) {
+          const bool is_free = mask[x] == 0;
+          free[x] = is_free ? 1 : 0;
+          xv[x] = is_free ? 0.0 : static_cast<double>(values[x]);
+          count += is_free ? 0 : 1;
+        }
+      }
+      im.plane_count[static_cast<std::size_t>(z)] = count;
+    });
+    const std::size_t dirichlet =
+        std::accumulate(im.plane_count.begin(), im.plane_count.end(), std::size_t{0});
     if (dirichlet == 0) {  // no Dirichlet cell: T = 1 (solver.h)
       std::fill(out.values.begin(), out.values.end(), 1.0f);
       out.report.converged = true;
@@ -299,21 +321,6 @@ Status CpuDiffusionSolver::solve(const BoundaryConditions& bc, Solution& out) {
       out.report.total_ms = msSince(t_total);
       return Status::Ok();
     }
-
-    // Level 0 from the boundary conditions (one plane per task).
-    const auto t_setup = std::chrono::steady_clock::now();
-    im.forPlanes(g.nz, [&](int z) {
-      for (int y = 0; y < g.ny; ++y) {
-        const std::size_t i0 = grid_.index(0, y, z), j0 = g.at(0, y, z);
-        for (int x = 0; x < g.nx; ++x) {
-          const bool is_free = bc.mask[i0 + x] == 0;
-          f.free[j0 + x] = is_free ? 1 : 0;
-          f.x[j0 + x] = is_free ? 0.0 : static_cast<double>(bc.values[i0 + x]);
-          f.z[j0 + x] = 0.0f;
-          f.p[j0 + x] = 0.0f;
-        }
-      }
-    });
     im.buildHierarchy();
     out.report.setup_ms = msSince(t_setup);
 
@@ -343,16 +350,22 @@ Status CpuDiffusionSolver::solve(const BoundaryConditions& bc, Solution& out) {
     out.report.converged = out.report.relative_residual <= options_.tolerance;
     out.report.solve_ms = msSince(t_solve);
 
+    // The solution in grid order, into the caller's array and the copy kept for interpolate().
     im.forPlanes(g.nz, [&](int z) {
       for (int y = 0; y < g.ny; ++y) {
         const std::size_t i0 = grid_.index(0, y, z), j0 = g.at(0, y, z);
+        const std::uint8_t* __restrict mask = bc.mask.data() + i0;
+        const float* __restrict values = bc.values.data() + i0;
+        const double* __restrict xv = f.x.data() + j0;
+        float* __restrict o = out.values.data() + i0;
+        float* __restrict kept = im.solution.data() + i0;
         for (int x = 0; x < g.nx; ++x) {
-          const float v = static_cast<float>(f.x[j0 + x]);
-          out.values[i0 + x] = bc.mask[i0 + x] != 0 ? bc.values[i0 + x] : v;
+          const float v = mask[x] != 0 ? values[x] : static_cast<float>(xv[x]);
+          o[x] = v;
+          kept[x] = v;
         }
       }
     });
-    im.solution = out.values;
     im.has_solution = true;
     out.report.total_ms = msSince(t_total);
     return Status::Ok();

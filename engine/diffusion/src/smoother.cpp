@@ -180,8 +180,13 @@ COAB_KERNEL void fineUpdateP(FineLevel& f, int z, float beta) {
     const std::size_t base = g.at(0, y, z);
     float* __restrict p = f.p.data() + base;
     const float* __restrict zv = f.z.data() + base;
-    for (int i = 0; i < g.nx; ++i)
-      p[i] = zv[i] + beta * p[i];
+    if (beta == 0.0f) {  // the first direction: p is not read (it may hold anything)
+      for (int i = 0; i < g.nx; ++i)
+        p[i] = zv[i] + 0.0f;  // the bits of z + 0 * p for a finite p >= 0 (-0 becomes +0)
+    } else {
+      for (int i = 0; i < g.nx; ++i)
+        p[i] = zv[i] + beta * p[i];
+    }
   }
 }
 
