@@ -28,6 +28,8 @@ void addSpectrumFlags(CLI::App* cmd, SpectrumFlags& flags) {
   cmd->add_option("--max-fidelity-loss", flags.max_fidelity_loss,
                   "Reject a subvolume raising the Chamfer distance above (1 + this) times the "
                   "best level's (default 0.25; 0: off)");
+  cmd->add_option("--guard-tries", flags.guard_tries,
+                  "Candidates tried against the guards before a level gives up (default 20)");
   cmd->add_flag("--no-guards", flags.no_guards,
                 "Disable every guard (shell, monotonicity, fidelity)");
   cmd->add_flag("--no-beautify", flags.no_beautify, "Keep the basic primitives (no eq. 4 fits)");
@@ -48,6 +50,7 @@ int spectrumOptionsFromFlags(const SpectrumFlags& flags, const char* command,
   if (flags.matched_stop >= 0.0) options.matched_fraction_stop = flags.matched_stop;
   if (flags.match_radius >= 0.0) options.match_radius = flags.match_radius;
   if (flags.max_fidelity_loss >= 0.0) options.max_fidelity_loss = flags.max_fidelity_loss;
+  if (flags.guard_tries != -1) options.max_guard_tries = flags.guard_tries;
   options.beautify_faces = !flags.no_beautify;
   options.symmetry = !flags.no_symmetry;
   options.threads = flags.threads;

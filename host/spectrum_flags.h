@@ -28,6 +28,7 @@ struct SpectrumFlags {
   double matched_stop = -1.0;
   double match_radius = -1.0;
   double max_fidelity_loss = -1.0;
+  int guard_tries = -1;  // -1: the builder's default
   bool no_beautify = false;
   bool no_symmetry = false;
   std::string backend = "cpu";
@@ -35,7 +36,8 @@ struct SpectrumFlags {
 };
 
 // Registers --seed, --pool, --gamma, --grid, --points, --area-exponent, --matched-stop,
-// --no-guards, --no-beautify, --no-symmetry, --backend and --threads on `cmd`.
+// --match-radius, --max-fidelity-loss, --guard-tries, --no-guards, --no-beautify, --no-symmetry,
+// --backend and --threads on `cmd`.
 void addSpectrumFlags(CLI::App* cmd, SpectrumFlags& flags);
 
 // The builder options the flags ask for, validated, and the GPU context for --backend gpu (null

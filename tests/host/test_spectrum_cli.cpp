@@ -88,6 +88,8 @@ TEST(SpectrumCli, BadInputAndBadOptions) {
   EXPECT_EQ(runCli("spectrum '" + kPyramid + "' -o '" + out + "' --grid 1000").exit_code, 2);
   EXPECT_EQ(runCli("spectrum '" + kPyramid + "' -o '" + out + "' --points corners").exit_code, 2);
   EXPECT_EQ(runCli("spectrum '" + kPyramid + "' -o '" + out + "' --backend tpu").exit_code, 2);
+  // The builder takes 1 to 1000 guard tries (validateSpectrumOptions).
+  EXPECT_EQ(runCli("spectrum '" + kPyramid + "' -o '" + out + "' --guard-tries 0").exit_code, 2);
   EXPECT_FALSE(fs::exists(out));
 }
 
