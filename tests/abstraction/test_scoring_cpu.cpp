@@ -3,6 +3,7 @@
 // thread-count independence, validation; and the internal pieces it is built from
 // (engine/abstraction/src/scoring_index.h): the fast surface samples, distances and exp, the
 // coverage grid and the borderline margin.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -192,6 +193,90 @@ TEST(ScoringCpu, ResultsDoNotDependOnTheThreadCount) {
       ASSERT_EQ(one[i].alpha_sum, many[i].alpha_sum);
     }
   }
+}
+
+// scoreBest(count) against score(): the prefix it reports is at least min(count, n) long, its
+// sorted prefix is the full sort's prefix field for field, and every entry left out of the
+// prefix holds a score at least the true one (a bound or the exact score). Returns the prefix.
+std::size_t expectBestIsPrefixOfFull(const ScoringPoints& points,
+                                     const std::vector<Primitive>& pool, std::size_t count,
+                                     const ScoringOptions& o = {}) {
+  const std::vector<CandidateScore> full = scoreAll(points, pool, o);
+  auto scorer = createCpuScorer(o);
+  EXPECT_TRUE(scorer.ok());
+  if (!scorer.ok()) return 0;
+  EXPECT_TRUE((*scorer)->setPoints(points).ok());
+  std::vector<CandidateScore> best(pool.size());
+  std::size_t prefix = 0;
+  Status s = (*scorer)->scoreBest(pool, best, count, prefix);
+  EXPECT_TRUE(s.ok()) << (s.ok() ? "" : s.error().message);
+  EXPECT_GE(prefix, std::min(count, pool.size()));
+  EXPECT_LE(prefix, pool.size());
+  auto sorted = [&](const std::vector<CandidateScore>& v) {
+    std::vector<std::size_t> order(v.size());
+    for (std::size_t i = 0; i < order.size(); ++i)
+      order[i] = i;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return v[a].score > v[b].score; });
+    return order;
+  };
+  const std::vector<std::size_t> a = sorted(full), b = sorted(best);
+  for (std::size_t r = 0; r < prefix && r < pool.size(); ++r) {
+    EXPECT_EQ(a[r], b[r]) << "rank " << r;
+    const CandidateScore& x = full[a[r]];
+    const CandidateScore& y = best[b[r]];
+    EXPECT_EQ(x.score, y.score) << "rank " << r;
+    EXPECT_EQ(x.alpha_sum, y.alpha_sum) << "rank " << r;
+    EXPECT_EQ(x.coverage, y.coverage) << "rank " << r;
+    EXPECT_EQ(x.score_lo, y.score_lo) << "rank " << r;
+    EXPECT_EQ(x.score_hi, y.score_hi) << "rank " << r;
+  }
+  for (std::size_t i = 0; i < pool.size(); ++i)
+    EXPECT_GE(best[i].score, full[i].score) << "candidate " << i;
+  return prefix;
+}
+
+TEST(ScoringCpu, BestScoresArePrefixOfTheFullOrder) {
+  // A chair-like point set with random impacts and a pool of all four types: the prefix of the
+  // exact order must come out the same whatever count asks for. For the small counts some of the
+  // pool must have been bounded instead of scored (a prefix shorter than the pool), or the test
+  // would not exercise the bound.
+  Rng rng(21);
+  const ScoringPoints pts = pointsOnBoxes(chairBoxes(), 4000, 0.05, rng);
+  const std::vector<Primitive> pool = randomPool(pts, 2000, 0.02, 0.4, rng);
+  for (std::size_t count : {std::size_t{1}, std::size_t{10}, std::size_t{80}, std::size_t{700}}) {
+    SCOPED_TRACE(count);
+    const std::size_t prefix = expectBestIsPrefixOfFull(pts, pool, count);
+    if (count <= 80) {
+      EXPECT_LT(prefix, pool.size());
+    }
+  }
+  // count >= n scores everything.
+  EXPECT_EQ(expectBestIsPrefixOfFull(pts, pool, pool.size()), pool.size());
+  // k = 1 and no culling (the bound walks the culled cells either way).
+  ScoringOptions o;
+  o.area_exponent = 1.0;
+  o.culling = false;
+  expectBestIsPrefixOfFull(pts, pool, 40, o);
+}
+
+TEST(ScoringCpu, BestScoresWithTiesAndZeros) {
+  // Ties at the threshold: every candidate appears four times, so the count-th best has equal
+  // copies on both sides of any cut; the lower indices must come first as in the full sort.
+  Rng rng(5);
+  const ScoringPoints pts = pointsOnBoxes(chairBoxes(), 1500, 0.05, rng);
+  const std::vector<Primitive> few = randomPool(pts, 300, 0.02, 0.4, rng);
+  std::vector<Primitive> pool;
+  for (int copy = 0; copy < 4; ++copy)
+    pool.insert(pool.end(), few.begin(), few.end());
+  for (std::size_t count : {std::size_t{3}, std::size_t{50}})
+    expectBestIsPrefixOfFull(pts, pool, count);
+  // All impacts zero: every score is 0, the threshold is 0, so every bound (>= 0) must be
+  // scored and the prefix is the whole pool.
+  ScoringPoints zero = pts;
+  for (double& w : zero.impact)
+    w = 0.0;
+  EXPECT_EQ(expectBestIsPrefixOfFull(zero, few, 10), few.size());
 }
 
 TEST(ScoringCpu, ZeroImpactsScoreZero) {

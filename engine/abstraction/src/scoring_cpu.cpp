@@ -14,8 +14,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <new>
+#include <numeric>
 #include <string>
 #include <system_error>
 #include <thread>
@@ -278,6 +280,10 @@ Result<PointBins> buildPointBins(const ScoringPoints& all) {
       b.cell_bound.push_back(cb.bound);
       b.cell_begin.push_back(static_cast<std::uint32_t>(j));
       b.cell_end.push_back(static_cast<std::uint32_t>(e));
+      double impact = 0.0;
+      for (std::size_t t = j; t < e; ++t)
+        impact += b.impact[t];
+      b.cell_impact.push_back(impact);
       blk.cell_end = static_cast<std::uint32_t>(b.cell_x.size());
       j = e;
     }
@@ -295,6 +301,7 @@ Result<PointBins> buildPointBins(const ScoringPoints& all) {
       b.cell_bound.push_back(0.0);
       b.cell_begin.push_back(0);
       b.cell_end.push_back(0);
+      b.cell_impact.push_back(0.0);
     }
     return b;
   } catch (const std::bad_alloc&) {
@@ -814,9 +821,14 @@ COAB_INLINE void runSum(const PointBins& b, const PreparedPrimitive& p, std::uin
   }
 }
 
+// What the cell walk of alphaSumT computes: the alpha sum, or the impact bound (the sum of the
+// kept cells' P, in cell order).
+enum class Walk { kAlpha, kImpactBound };
+
 // The alpha kernel (see kLanes in scoring_index.h for the summation order). A block or cell is
-// skipped when |d(centre)| > its bound + slack (tested on squares).
-template <PrimitiveType Ty>
+// skipped when |d(centre)| > its bound + slack (tested on squares). With Walk::kImpactBound the
+// same cells are kept and their impact sums added instead of their points' contributions.
+template <PrimitiveType Ty, Walk kWalk = Walk::kAlpha>
 COAB_INLINE double alphaSumT(const PointBins& b, const PreparedPrimitive& p, bool cull) {
   const double reach = b.max_radius + p.slack;
   const double block_edge = b.cell * kBlockCells;
@@ -835,6 +847,7 @@ COAB_INLINE double alphaSumT(const PointBins& b, const PreparedPrimitive& p, boo
   }
   const V8 lane = {0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0};
   V8 acc = splat(0.0);
+  double impact = 0.0;
   // The kept cells' points, merged into runs of consecutive indices.
   std::uint32_t run_begin = 0, run_end = 0;
   for (int bz = first[2]; bz <= last[2]; ++bz) {
@@ -866,6 +879,10 @@ COAB_INLINE double alphaSumT(const PointBins& b, const PreparedPrimitive& p, boo
           }
           for (int l = 0; l < kLanes; ++l) {
             if (!(keep & (1 << l))) continue;
+            if constexpr (kWalk == Walk::kImpactBound) {
+              impact += b.cell_impact[ci + l];
+              continue;
+            }
             const std::uint32_t begin = b.cell_begin[ci + l], end = b.cell_end[ci + l];
             if (begin != run_end) {
               runSum<Ty>(b, p, run_begin, run_end, acc);
@@ -877,6 +894,7 @@ COAB_INLINE double alphaSumT(const PointBins& b, const PreparedPrimitive& p, boo
       }
     }
   }
+  if constexpr (kWalk == Walk::kImpactBound) return impact;
   runSum<Ty>(b, p, run_begin, run_end, acc);
   return ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
 }
@@ -901,6 +919,18 @@ COAB_SCORING_CLONES double alphaSumCylinder(const PointBins& b, const PreparedPr
 }
 COAB_SCORING_CLONES double alphaSumCone(const PointBins& b, const PreparedPrimitive& p, bool c) {
   return alphaSumT<PrimitiveType::kTruncatedCone>(b, p, c);
+}
+COAB_SCORING_CLONES double impactBoundBox(const PointBins& b, const PreparedPrimitive& p) {
+  return alphaSumT<PrimitiveType::kBox, Walk::kImpactBound>(b, p, true);
+}
+COAB_SCORING_CLONES double impactBoundPrism(const PointBins& b, const PreparedPrimitive& p) {
+  return alphaSumT<PrimitiveType::kTriangularPrism, Walk::kImpactBound>(b, p, true);
+}
+COAB_SCORING_CLONES double impactBoundCylinder(const PointBins& b, const PreparedPrimitive& p) {
+  return alphaSumT<PrimitiveType::kCylinder, Walk::kImpactBound>(b, p, true);
+}
+COAB_SCORING_CLONES double impactBoundCone(const PointBins& b, const PreparedPrimitive& p) {
+  return alphaSumT<PrimitiveType::kTruncatedCone, Walk::kImpactBound>(b, p, true);
 }
 
 }  // namespace
@@ -933,6 +963,20 @@ double alphaSum(const PointBins& b, const PreparedPrimitive& p, bool cull) {
   return 0.0;
 }
 
+double impactBound(const PointBins& b, const PreparedPrimitive& p) {
+  switch (p.type) {
+    case PrimitiveType::kBox:
+      return impactBoundBox(b, p);
+    case PrimitiveType::kTriangularPrism:
+      return impactBoundPrism(b, p);
+    case PrimitiveType::kCylinder:
+      return impactBoundCylinder(b, p);
+    case PrimitiveType::kTruncatedCone:
+      return impactBoundCone(b, p);
+  }
+  return 0.0;
+}
+
 double expUnitInterval(double x) {
   return expUnit(x);
 }
@@ -952,34 +996,57 @@ struct Scratch {
   std::vector<double> trig;
 };
 
-CandidateScore scoreOne(const PointBins& bins, const CoverageGrid& grid, const Primitive& p,
-                        const ScoringOptions& options, Scratch& scratch) {
-  const detail::PreparedPrimitive prepared = detail::prepare(p);
-  CandidateScore out;
-  out.alpha_sum = detail::alphaSum(bins, prepared, options.culling);
-  implicit::surfaceSamplePositions(p, options.coverage_samples, scratch.samples, scratch.trig);
+// The coverage sample areas of one candidate: all, exactly covered, surely covered (borderline
+// samples counted as uncovered) and possibly covered (borderline counted as covered).
+struct CoverageAreas {
   double total = 0.0, covered = 0.0, sure = 0.0, possible = 0.0;
+};
+
+CoverageAreas coverageOf(const CoverageGrid& grid, const Primitive& p,
+                         const ScoringOptions& options, Scratch& scratch) {
+  implicit::surfaceSamplePositions(p, options.coverage_samples, scratch.samples, scratch.trig);
+  CoverageAreas a;
   for (const glm::dvec4& s : scratch.samples) {
-    const double a = s.w;
-    total += a;
+    const double area = s.w;
+    a.total += area;
     const detail::SampleCoverage c = options.culling
                                          ? detail::classifySample(grid, glm::dvec3(s))
                                          : detail::classifySampleExhaustive(grid, glm::dvec3(s));
-    if (c.exact) covered += a;
-    if (c.sure) sure += a;
-    if (c.possible) possible += a;
+    if (c.exact) a.covered += area;
+    if (c.sure) a.sure += area;
+    if (c.possible) a.possible += area;
   }
-  const double k = options.area_exponent;
-  auto scoreOf = [&](double area) {
-    const double fraction = total > 0.0 ? std::min(area / total, 1.0) : 0.0;
-    return std::pow(fraction, k) * out.alpha_sum;
-  };
-  out.coverage = total > 0.0 ? std::min(covered / total, 1.0) : 0.0;
-  out.score = scoreOf(covered);
-  out.score_lo = scoreOf(sure);
-  out.score_hi = scoreOf(possible);
+  return a;
+}
+
+double areaFraction(double area, const CoverageAreas& a) {
+  return a.total > 0.0 ? std::min(area / a.total, 1.0) : 0.0;
+}
+
+CandidateScore finish(double alpha_sum, const CoverageAreas& a, double k) {
+  CandidateScore out;
+  out.alpha_sum = alpha_sum;
+  out.coverage = areaFraction(a.covered, a);
+  out.score = std::pow(areaFraction(a.covered, a), k) * alpha_sum;
+  out.score_lo = std::pow(areaFraction(a.sure, a), k) * alpha_sum;
+  out.score_hi = std::pow(areaFraction(a.possible, a), k) * alpha_sum;
   return out;
 }
+
+CandidateScore scoreOne(const PointBins& bins, const CoverageGrid& grid, const Primitive& p,
+                        const ScoringOptions& options, Scratch& scratch) {
+  const double alpha_sum = detail::alphaSum(bins, detail::prepare(p), options.culling);
+  return finish(alpha_sum, coverageOf(grid, p, options, scratch), options.area_exponent);
+}
+
+// An upper bound of 1 - 1/e = 0.63212..., the largest alpha_i.
+constexpr double kAlphaBound = 0.6322;
+// Relative margin of a bound over the score it bounds: the alpha sum and the impact bound add
+// the same positive terms (or fewer) in different orders, so they differ by rounding only
+// (under 1e-12 relative for a million points).
+constexpr double kBoundMargin = 1e-9;
+// Candidates scored exactly per round of scoreBest.
+constexpr std::size_t kBestBatch = 512;
 
 class CpuScorer final : public CandidateScorer {
  public:
@@ -1002,6 +1069,81 @@ class CpuScorer final : public CandidateScorer {
   }
 
   Status score(std::span<const Primitive> candidates, std::span<CandidateScore> out) override {
+    COAB_TRY(checkCall(candidates, out));
+    return forEach(candidates.size(), [&](std::size_t i, Scratch& scratch) {
+      out[i] = scoreOne(bins_, grid_, candidates[i], options_, scratch);
+    });
+  }
+
+  Status scoreBest(std::span<const Primitive> candidates, std::span<CandidateScore> out,
+                   std::size_t count, std::size_t& exact_prefix) override {
+    COAB_TRY(checkCall(candidates, out));
+    const std::size_t n = candidates.size();
+    exact_prefix = n;
+    if (count >= n) return score(candidates, out);
+    count = std::max<std::size_t>(count, 1);
+    const double k = options_.area_exponent;
+    std::vector<CoverageAreas> areas;
+    std::vector<double> bound;
+    std::vector<std::uint32_t> order;
+    std::vector<double> found;  // the exact scores so far
+    try {
+      areas.resize(n);
+      bound.resize(n);
+      order.resize(n);
+      found.reserve(n);
+    } catch (const std::bad_alloc&) {
+      return outOfMemory("scoring candidates");
+    }
+    COAB_TRY(forEach(n, [&](std::size_t i, Scratch& scratch) {
+      areas[i] = coverageOf(grid_, candidates[i], options_, scratch);
+      const double alpha_bound =
+          kAlphaBound * detail::impactBound(bins_, detail::prepare(candidates[i]));
+      bound[i] = std::pow(areaFraction(areas[i].possible, areas[i]), k) * alpha_bound *
+                 (1.0 + kBoundMargin);
+    }));
+    std::iota(order.begin(), order.end(), 0u);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::uint32_t a, std::uint32_t b) { return bound[a] > bound[b]; });
+    // Exact scores in decreasing order of bound, a batch at a time, until the count-th best score
+    // found is above the next bound: every candidate left then scores below it.
+    double threshold = -std::numeric_limits<double>::infinity();
+    std::size_t done = 0;
+    while (done < n && !(found.size() >= count && bound[order[done]] < threshold)) {
+      const std::size_t first = done, end = std::min(n, done + kBestBatch);
+      COAB_TRY(forEach(end - first, [&](std::size_t t, Scratch&) {
+        const std::uint32_t i = order[first + t];
+        const double alpha_sum =
+            detail::alphaSum(bins_, detail::prepare(candidates[i]), options_.culling);
+        out[i] = finish(alpha_sum, areas[i], k);
+      }));
+      for (std::size_t t = first; t < end; ++t)
+        found.push_back(out[order[t]].score);
+      done = end;
+      if (found.size() >= count) {
+        std::vector<double> top(found);
+        std::nth_element(top.begin(), top.begin() + static_cast<std::ptrdiff_t>(count - 1),
+                         top.end(), std::greater<double>());
+        threshold = top[count - 1];
+      }
+    }
+    if (done == n) return Status::Ok();
+    for (std::size_t t = done; t < n; ++t) {
+      CandidateScore bounded;
+      bounded.score = bounded.score_lo = bounded.score_hi = bound[order[t]];
+      bounded.alpha_sum = -1.0;
+      out[order[t]] = bounded;
+    }
+    exact_prefix = 0;
+    for (double f : found)
+      exact_prefix += f >= threshold ? 1 : 0;
+    return Status::Ok();
+  }
+
+  const char* backendName() const override { return "cpu"; }
+
+ private:
+  Status checkCall(std::span<const Primitive> candidates, std::span<CandidateScore> out) const {
     if (!has_points_) return invalid("scoring: no points set (call setPoints first)");
     if (candidates.size() != out.size()) {
       return invalid("scoring: " + std::to_string(candidates.size()) + " candidates but " +
@@ -1012,7 +1154,14 @@ class CpuScorer final : public CandidateScorer {
       if (!s.ok())
         return invalid("scoring: candidate " + std::to_string(i) + ": " + s.error().message);
     }
-    const std::size_t n = candidates.size();
+    return Status::Ok();
+  }
+
+  // fn(i, scratch) for every i in [0, n), in tasks of kTaskSize taken from an atomic counter by
+  // up to threads_ threads (this one included). fn writes only its own results, so the results
+  // do not depend on which thread runs a task.
+  template <typename Fn>
+  Status forEach(std::size_t n, Fn&& fn) {
     if (n == 0) return Status::Ok();
     const std::size_t tasks = (n + kTaskSize - 1) / kTaskSize;
     const int workers = static_cast<int>(std::min<std::size_t>(threads_, tasks));
@@ -1027,7 +1176,7 @@ class CpuScorer final : public CandidateScorer {
           if (t >= tasks) break;
           const std::size_t end = std::min(n, (t + 1) * kTaskSize);
           for (std::size_t i = t * kTaskSize; i < end; ++i)
-            out[i] = scoreOne(bins_, grid_, candidates[i], options_, scratch);
+            fn(i, scratch);
         }
       } catch (const std::bad_alloc&) {
         failed = true;
@@ -1049,9 +1198,6 @@ class CpuScorer final : public CandidateScorer {
     return Status::Ok();
   }
 
-  const char* backendName() const override { return "cpu"; }
-
- private:
   ScoringOptions options_;
   int threads_ = 1;
   bool has_points_ = false;

@@ -79,6 +79,7 @@ struct PointBins {
   // padded with kLanes - 1 unused entries): centre, bound, range in the point arrays.
   std::vector<double> cell_x, cell_y, cell_z, cell_bound;
   std::vector<std::uint32_t> cell_begin, cell_end;
+  std::vector<double> cell_impact;  // sum of P_j over the cell's points (for impactBound)
   std::size_t cell_count = 0;
   // The points in summation order (padded with kLanes - 1 unused entries): position, R, R^2,
   // 1 / R^2, P.
@@ -156,6 +157,11 @@ double distance2(const PreparedPrimitive& p, const glm::dvec3& world);
 // sum_i P_i alpha_i over the bins (eq. 2 and 3), in the bins' order (see kLanes). cull = false
 // evaluates every point (the same bits: tests check that culling skips only zeros).
 double alphaSum(const PointBins& bins, const PreparedPrimitive& p, bool cull = true);
+
+// sum of P_j over the points of the cells that alphaSum(bins, p) does not skip: with
+// alpha_j <= 1 - 1/e, (1 - 1/e) times this bounds the alpha sum from above (up to the rounding of
+// two sums of positive terms in different orders; callers add a margin).
+double impactBound(const PointBins& bins, const PreparedPrimitive& p);
 
 // exp(x) for x in [-1, 0]: e^-1/2 times the degree-15 Taylor polynomial of exp(x + 1/2), within
 // 3 ulp of the exact value. Deterministic and the same on every instruction set.

@@ -555,7 +555,11 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     return false;
   }
 
-  // Step 6: score the whole pool.
+  // Step 6: score the pool. The loop below takes candidates best first and rarely goes past a
+  // few hundred ranks: scoreBest scores exactly every candidate that can rank among the first
+  // `exact_ranks` (the CPU scorer bounds the others; the GPU scores all), and a loop that goes
+  // past the exactly ordered prefix asks for eight times as many (at most the whole pool). The
+  // ranks it visits, and so the spectrum, are bit for bit those of scoring every candidate.
   ScoringPoints sp;
   sp.positions = m_.positions;
   sp.radius = radius_;
@@ -566,7 +570,9 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
   for (std::size_t i = 0; i < candidates.size(); ++i)
     prims[i] = candidates[i].primitive;
   std::vector<CandidateScore> scores(candidates.size());
-  if (Status scored = scorer_->score(prims, scores); !scored.ok()) {
+  std::size_t exact_ranks = 16 * static_cast<std::size_t>(o_.max_guard_tries);
+  std::size_t exact_prefix = candidates.size();
+  if (Status scored = scorer_->scoreBest(prims, scores, exact_ranks, exact_prefix); !scored.ok()) {
     // The GPU refuses a pool beyond its limits (kLimitExceeded: bindings, loop budget) or a
     // feature (kUnsupported): the CPU specification scores it instead.
     const ErrorCode code = scored.error().code;
@@ -584,13 +590,17 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     if (!points_on_fallback) COAB_TRY(cpu_fallback_->setPoints(sp));
     points_on_fallback = true;
     COAB_TRY(cpu_fallback_->score(prims, scores));
+    exact_prefix = candidates.size();
     ++fallbacks_;
   }
   std::vector<std::uint32_t> order(candidates.size());
-  std::iota(order.begin(), order.end(), 0u);
-  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-    return scores[a].score > scores[b].score;
-  });
+  auto sortByScore = [&] {
+    std::iota(order.begin(), order.end(), 0u);
+    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+      return scores[a].score > scores[b].score;
+    });
+  };
+  sortByScore();
   level.candidates = static_cast<int>(candidates.size());
   const double best = scores[order[0]].score;
   if (!(best > 0.0)) {
@@ -632,6 +642,11 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     if (guard == kFidelity) ++level.fidelity_rejections;
   };
   for (std::size_t rank = 0; rank < order.size() && tries < o_.max_guard_tries; ++rank) {
+    while (rank >= exact_prefix) {  // past the exactly ordered ranks: 8 times as many
+      exact_ranks *= 8;
+      COAB_TRY(scorer_->scoreBest(prims, scores, exact_ranks, exact_prefix));
+      sortByScore();  // the first `rank` ranks stay as they were
+    }
     const std::uint32_t ci = order[rank];
     if (!(scores[ci].score > 0.0)) break;
     if (resemblesRejected(candidates[ci].primitive)) continue;

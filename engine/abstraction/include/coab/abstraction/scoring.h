@@ -108,6 +108,26 @@ class CandidateScorer {
   virtual Status score(std::span<const implicit::Primitive> candidates,
                        std::span<CandidateScore> out) = 0;
 
+  // Scores the candidates that can be among the `count` best exactly and bounds the others:
+  // out[i] is what score() gives for every candidate that could rank among the `count` best, and
+  // for the others out[i].score is an upper bound of their score, below every score in the
+  // prefix (their other fields are unspecified). `exact_prefix` receives m >= min(count, n):
+  // sorting the n entries by out[i].score, highest first and lower index first on ties, gives as
+  // its first m entries the first m of the same sort of score()'s results, equal field for field.
+  // This default scores everything (m = n). The CPU scorer bounds each candidate (sum_i P_i
+  // alpha_i by (1 - 1/e) times the summed P of the grid cells its alpha sum does not skip, A_sp
+  // by counting borderline samples as covered) and computes alpha sums in decreasing order of
+  // bound until the next bound is below the count-th best score found (on the levels of a chair's
+  // spectrum, 1-4% of the pool for count = 100, 4-8% for count = 400). Errors: those of score().
+  virtual Status scoreBest(std::span<const implicit::Primitive> candidates,
+                           std::span<CandidateScore> out, std::size_t count,
+                           std::size_t& exact_prefix) {
+    (void)count;
+    COAB_TRY(score(candidates, out));
+    exact_prefix = candidates.size();
+    return Status::Ok();
+  }
+
   virtual const char* backendName() const = 0;  // "cpu" or "gpu"
 };
 

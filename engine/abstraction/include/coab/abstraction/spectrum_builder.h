@@ -16,7 +16,9 @@
 //  5. the candidate pool (candidates.h) drawn by P, filtered to those that intersect or touch G
 //     (the candidate's centre or one of 16 surface samples in a grid cell whose centre has
 //     F_G / |grad| < h, one cell) except while level 1 is being built;
-//  6. scoring of the whole pool (scoring.h, eq. 2 and 3), best first;
+//  6. scoring of the pool (scoring.h, eq. 2 and 3), best first: CandidateScorer::scoreBest gives
+//     the exact order of the first 16 * `max_guard_tries` ranks (more on demand), the same ranks
+//     as scoring every candidate;
 //  7. beautification of the best (beautify.h, eq. 4);
 //  8. sign by S_u against S_d (section 3.3.2; alpha against the beautified subvolume, d_i =
 //     |F_s(x_i)| / |grad F_s|), then the guards: the outer-shell guard (the subvolume must change
