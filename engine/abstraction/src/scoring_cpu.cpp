@@ -1070,9 +1070,7 @@ class CpuScorer final : public CandidateScorer {
 
   Status score(std::span<const Primitive> candidates, std::span<CandidateScore> out) override {
     COAB_TRY(checkCall(candidates, out));
-    return forEach(candidates.size(), [&](std::size_t i, Scratch& scratch) {
-      out[i] = scoreOne(bins_, grid_, candidates[i], options_, scratch);
-    });
+    return scoreAll(candidates, out);
   }
 
   Status scoreBest(std::span<const Primitive> candidates, std::span<CandidateScore> out,
@@ -1080,7 +1078,7 @@ class CpuScorer final : public CandidateScorer {
     COAB_TRY(checkCall(candidates, out));
     const std::size_t n = candidates.size();
     exact_prefix = n;
-    if (count >= n) return score(candidates, out);
+    if (count >= n) return scoreAll(candidates, out);
     count = std::max<std::size_t>(count, 1);
     const double k = options_.area_exponent;
     std::vector<CoverageAreas> areas;
@@ -1155,6 +1153,13 @@ class CpuScorer final : public CandidateScorer {
         return invalid("scoring: candidate " + std::to_string(i) + ": " + s.error().message);
     }
     return Status::Ok();
+  }
+
+  // score() on arguments checkCall accepted.
+  Status scoreAll(std::span<const Primitive> candidates, std::span<CandidateScore> out) {
+    return forEach(candidates.size(), [&](std::size_t i, Scratch& scratch) {
+      out[i] = scoreOne(bins_, grid_, candidates[i], options_, scratch);
+    });
   }
 
   // fn(i, scratch) for every i in [0, n), in tasks of kTaskSize taken from an atomic counter by
