@@ -29,10 +29,12 @@ void addSpectrumFlags(CLI::App* cmd, SpectrumFlags& flags) {
                   "Reject a subvolume raising the Chamfer distance above (1 + this) times the "
                   "best level's (default 0.25; 0: off)");
   cmd->add_option("--guard-tries", flags.guard_tries,
-                  "Candidates tried against the guards before a level gives up (default 20)");
+                  "Candidates tried against the guards before a level gives up (default 40)");
   cmd->add_flag("--no-guards", flags.no_guards,
                 "Disable every guard (shell, monotonicity, fidelity)");
   cmd->add_flag("--no-beautify", flags.no_beautify, "Keep the basic primitives (no eq. 4 fits)");
+  cmd->add_flag("--no-blend", flags.no_blend,
+                "Sharp junctions only (no blending where continuity is found)");
   cmd->add_flag("--no-symmetry", flags.no_symmetry, "Do not mirror subvolumes in symmetry planes");
   cmd->add_option("--backend", flags.backend, "cpu (default) or gpu (Vulkan compute)");
   cmd->add_option("--threads", flags.threads, "CPU threads (default: all)");
@@ -52,6 +54,7 @@ int spectrumOptionsFromFlags(const SpectrumFlags& flags, const char* command,
   if (flags.max_fidelity_loss >= 0.0) options.max_fidelity_loss = flags.max_fidelity_loss;
   if (flags.guard_tries != -1) options.max_guard_tries = flags.guard_tries;
   options.beautify_faces = !flags.no_beautify;
+  options.blend.enabled = !flags.no_blend;
   options.symmetry = !flags.no_symmetry;
   options.threads = flags.threads;
   if (flags.points == "surface") {

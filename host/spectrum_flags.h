@@ -30,13 +30,15 @@ struct SpectrumFlags {
   double max_fidelity_loss = -1.0;
   int guard_tries = -1;  // -1: the builder's default
   bool no_beautify = false;
+  bool no_blend = false;
   bool no_symmetry = false;
   std::string backend = "cpu";
   int threads = 0;
 };
 
 // Registers --seed, --pool, --gamma, --grid, --points, --area-exponent, --matched-stop,
-// --match-radius, --max-fidelity-loss, --guard-tries, --no-guards, --no-beautify, --no-symmetry,
+// --match-radius, --max-fidelity-loss, --guard-tries, --no-guards, --no-beautify, --no-blend,
+// --no-symmetry,
 // --backend and --threads on `cmd`.
 void addSpectrumFlags(CLI::App* cmd, SpectrumFlags& flags);
 

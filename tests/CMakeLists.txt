@@ -116,6 +116,7 @@ coab_add_test(coab_diffusion_gpu_tests LABEL gpu
 coab_add_test(coab_abstraction_tests LABEL cpu
   SOURCES
     abstraction/test_beautify.cpp
+    abstraction/test_blending.cpp
     abstraction/test_candidates.cpp
     abstraction/test_fidelity.cpp
     abstraction/test_point_set.cpp

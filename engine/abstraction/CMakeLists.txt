@@ -3,8 +3,10 @@
 # the level loop, fidelity metrics. Public headers: include/coab/abstraction/ (no Vulkan type).
 add_library(coab_abstraction
   src/beautify.cpp
+  src/blending.cpp
   src/candidates.cpp
   src/fidelity.cpp
+  src/incremental_field.cpp
   src/point_set.cpp
   src/scoring_cpu.cpp
   src/scoring_gpu.cpp

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include <gtest/gtest.h>
+#include <glm/vec2.hpp>
 
 #include "coab/abstraction/spectrum_builder.h"
 #include "coab/mesh/triangle_mesh.h"
@@ -38,6 +39,17 @@ inline mesh::TriangleMesh lShape() {
   mesh::RawMesh raw;
   addBox(raw, {0, 0, 0}, {2.0f, 0.4f, 0.4f});
   addBox(raw, {0, 0.4f, 0}, {0.4f, 1.6f, 0.4f});
+  return meshOf(std::move(raw));
+}
+
+// A table: a top [0,1.2]x[0.7,0.8]x[0,0.8] on four legs 0.1 x 0.7 x 0.1 at its corners.
+inline mesh::TriangleMesh table() {
+  mesh::RawMesh raw;
+  addBox(raw, {0.0f, 0.7f, 0.0f}, {1.2f, 0.8f, 0.8f});
+  for (const glm::vec2 c : {glm::vec2(0.0f, 0.0f), glm::vec2(1.1f, 0.0f), glm::vec2(0.0f, 0.7f),
+                            glm::vec2(1.1f, 0.7f)}) {
+    addBox(raw, {c.x, 0.0f, c.y}, {c.x + 0.1f, 0.7f, c.y + 0.1f});
+  }
   return meshOf(std::move(raw));
 }
 

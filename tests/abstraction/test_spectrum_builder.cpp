@@ -1,8 +1,11 @@
 // The level loop (spectrum_builder.h) end to end on hand-made meshes whose abstraction is known:
 // a box is its own most abstract form, an L of two boxes needs two, and the same seed gives the
-// same bytes whatever the thread count. Small pools and grids keep each case well under a second.
+// same bytes whatever the thread count; replaying a spectrum reproduces the scores of its levels.
+// Small pools and grids keep each case well under a second.
 #include <algorithm>
 #include <cmath>
+#include <memory>
+#include <span>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -10,6 +13,7 @@
 #include "abstraction/spectrum_test_meshes.h"
 #include "coab/abstraction/fidelity.h"
 #include "coab/abstraction/point_set.h"
+#include "coab/abstraction/scoring.h"
 #include "coab/abstraction/spectrum_builder.h"
 #include "coab/implicit/spectrum_file.h"
 #include "coab/mesh/triangle_mesh.h"
@@ -21,6 +25,7 @@ using testing::addBox;
 using testing::lShape;
 using testing::meshOf;
 using testing::smallOptions;
+using testing::table;
 
 TEST(SpectrumBuilder, ABoxIsItsOwnMostAbstractForm) {
   // The oriented-box construction puts faces on drawn points, so among 3,000 candidates some box
@@ -99,13 +104,7 @@ TEST(SpectrumBuilder, TheFidelityGuardKeepsEveryLaterLevelNearTheBest) {
   // above 1.02 times the lowest before it. The reported distance is the guard's measurement,
   // reused: recomputed here from the level's geometry with the builder's samples and seeds, it
   // must be the same bits.
-  mesh::RawMesh raw;
-  addBox(raw, {0.0f, 0.7f, 0.0f}, {1.2f, 0.8f, 0.8f});
-  for (const glm::vec2 c : {glm::vec2(0.0f, 0.0f), glm::vec2(1.1f, 0.0f), glm::vec2(0.0f, 0.7f),
-                            glm::vec2(1.1f, 0.7f)}) {
-    addBox(raw, {c.x, 0.0f, c.y}, {c.x + 0.1f, 0.7f, c.y + 0.1f});
-  }
-  const mesh::TriangleMesh m = meshOf(std::move(raw));
+  const mesh::TriangleMesh m = table();
   SpectrumOptions o = smallOptions();
   o.max_fidelity_loss = 0.02;
   SpectrumReport report;
@@ -128,6 +127,40 @@ TEST(SpectrumBuilder, TheFidelityGuardKeepsEveryLaterLevelNearTheBest) {
   ASSERT_TRUE(f.ok());
   EXPECT_EQ(f->chamfer, report.levels.back().chamfer);
   EXPECT_EQ(f->hausdorff95, report.levels.back().hausdorff95);
+}
+
+TEST(SpectrumBuilder, ReplayReproducesTheNextLevelsScores) {
+  // replaySpectrum rebuilds the loop's state after L levels (the elements applied and claiming
+  // points, then the diffusion weights), so scoring level L + 1's winner against it must give the
+  // score the builder reported for that level. The spectrum stores the winner's primitive rounded
+  // to float32, which moves a score by about 1e-7 relative: hence 1e-4.
+  const mesh::TriangleMesh m = table();
+  const SpectrumOptions o = smallOptions();
+  SpectrumReport report;
+  Result<implicit::Spectrum> s = buildSpectrum(m, o, &report);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  ASSERT_GE(s->levelCount(), 2) << report.stop_reason;
+  Result<std::unique_ptr<CandidateScorer>> scorer = createCpuScorer(o.scoring);
+  ASSERT_TRUE(scorer.ok());
+  for (int l = 1; l < s->levelCount(); ++l) {
+    Result<LevelState> state = replaySpectrum(m, o, *s, l);
+    ASSERT_TRUE(state.ok()) << state.error().message;
+    ScoringPoints sp;
+    sp.positions = state->positions;
+    sp.radius = state->radius;
+    sp.impact = state->impact;
+    ASSERT_TRUE((*scorer)->setPoints(sp).ok());
+    const implicit::Primitive winner =
+        s->levels[static_cast<std::size_t>(l)].elements.back().subvolume.primitive;
+    std::vector<CandidateScore> score(1);
+    ASSERT_TRUE((*scorer)->score(std::span(&winner, 1), score).ok());
+    const double expected = report.levels[static_cast<std::size_t>(l)].score;
+    EXPECT_NEAR(score[0].score, expected, 1e-4 * expected) << "level " << l + 1;
+  }
+  // Out of range, and a spectrum of another mesh (another frame).
+  EXPECT_EQ(replaySpectrum(m, o, *s, s->levelCount() + 1).error().code,
+            ErrorCode::kInvalidArgument);
+  EXPECT_EQ(replaySpectrum(lShape(), o, *s, 1).error().code, ErrorCode::kInvalidArgument);
 }
 
 TEST(SpectrumBuilder, OptionsAreValidated) {

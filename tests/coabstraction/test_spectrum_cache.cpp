@@ -84,6 +84,12 @@ TEST(SpectrumCache, KeyDependsOnEveryResultOptionButNotThreads) {
   o = base;
   o.guards = false;
   EXPECT_NE(cacheKey(mesh, o, ad), key);
+  o = base;
+  o.blend.enabled = false;
+  EXPECT_NE(cacheKey(mesh, o, ad), key);
+  o = base;
+  o.blend.ladder[3] = 8.0;
+  EXPECT_NE(cacheKey(mesh, o, ad), key);
   AdOptions other = ad;
   other.resolution = 64;
   EXPECT_NE(cacheKey(mesh, base, other), key);

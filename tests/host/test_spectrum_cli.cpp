@@ -49,7 +49,9 @@ TEST(SpectrumCli, JsonContractAndOutputs) {
     previous_entropy = l["entropy"].get<double>();
     EXPECT_GE(l["chamfer"].get<double>(), 0.0);
     EXPECT_GE(l["hausdorff95"].get<double>(), 0.0);
+    EXPECT_GE(l["blend_radius"].get<double>(), 0.0);  // 0: every junction of the level sharp
   }
+  EXPECT_GE(j["blended_elements"].get<int>(), 0);
   EXPECT_FALSE(j["stop_reason"].get<std::string>().empty());
   // The spectrum reads back with the same level count; the sheet is a PNG.
   const auto info = runCli("info --json '" + out.string() + "'", false);

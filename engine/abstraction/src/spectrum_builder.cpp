@@ -5,7 +5,8 @@
 // Incremental evaluation. G is combined element by element in order (geometry.h), so F_G after a
 // new element is a function of F_G before it and the element's F_s only. The builder keeps F_G at
 // every grid cell centre and at every point of M, and folds each accepted element into both with
-// exactly the arithmetic of AbstractionGeometry::evaluate: no level re-evaluates the whole of G.
+// exactly the arithmetic of AbstractionGeometry::evaluate (incremental_field.h): no level
+// re-evaluates the whole of G.
 #include "coab/abstraction/spectrum_builder.h"
 
 #include <algorithm>
@@ -21,7 +22,9 @@
 
 #include <glm/geometric.hpp>
 
+#include "coab/abstraction/blending.h"
 #include "coab/abstraction/fidelity.h"
+#include "coab/abstraction/incremental_field.h"
 #include "coab/abstraction/point_set.h"
 #include "coab/abstraction/symmetry.h"
 #include "coab/diffusion/gpu_solver.h"
@@ -72,79 +75,6 @@ void parallelFor(std::size_t n, int threads, const Fn& fn) {
     th.join();
 }
 
-// F_G at a point and the gradient magnitude of the term that defines it there. |f| / g is the
-// first-order distance to G's surface the builder uses wherever DESIGN.md compares a distance with
-// R_i or a cell size: for a planar face term it is the exact offset along the face's gradient,
-// and unlike |F| / L_G it is not spoiled by one steep face elsewhere in G. g >= 1 (every term of
-// F_s has a gradient of norm >= 1: planar faces sqrt(1 + |G|^2), profiles sqrt(1 + R'^2), the
-// clip-box distance 1), so |f| / g <= |f|.
-struct FieldValue {
-  double f = kInf;
-  double g = 1.0;
-  double distance() const { return std::abs(f) / g; }
-};
-
-// F_s and its gradient norm (at least 1, see above) at x.
-FieldValue subvolumeValue(const CompiledSubvolume& cs, const glm::dvec3& x) {
-  glm::dvec3 grad;
-  const double v = implicit::evaluateSubvolume(cs, x, &grad);
-  return {v, std::max(1.0, glm::length(grad))};
-}
-
-// One element ready to fold into cached values, with the arithmetic of
-// AbstractionGeometry::evaluate (so the cached F is bit for bit the geometry's).
-struct FoldElement {
-  CompiledSubvolume subvolume;
-  Sign sign = Sign::kPositive;
-  double blend = 0.0;
-  bool mirrored = false;
-  implicit::MirrorPlane mirror;
-
-  // F_s at x and at its mirror image (f = kInf when not mirrored); a reflection keeps |grad|.
-  void values(const glm::dvec3& x, FieldValue& direct, FieldValue& image) const {
-    direct = subvolumeValue(subvolume, x);
-    image = mirrored ? subvolumeValue(subvolume, mirror.reflect(x)) : FieldValue{};
-  }
-  FieldValue fold(FieldValue cur, const glm::dvec3& x) const {
-    FieldValue v[2];
-    values(x, v[0], v[1]);
-    for (int half = 0; half < (mirrored ? 2 : 1); ++half) {
-      if (cur.f == kInf) {
-        if (sign == Sign::kPositive) cur = v[half];  // the first element is positive (validated)
-        continue;
-      }
-      double w = 1.0;  // weight of the current value in the blend
-      if (sign == Sign::kPositive) {
-        cur.f = implicit::smoothMin(cur.f, v[half].f, blend, &w);
-      } else {
-        cur.f = implicit::smoothMax(cur.f, -v[half].f, blend, &w);
-      }
-      cur.g = w * cur.g + (1.0 - w) * v[half].g;
-    }
-    return cur;
-  }
-  // First-order distance to the element's surface (the nearer of the pair), and whether x is
-  // inside either half, from one evaluation of each half.
-  void contact(const glm::dvec3& x, double& distance, bool& inside) const {
-    FieldValue v[2];
-    values(x, v[0], v[1]);
-    distance = mirrored ? std::min(v[0].distance(), v[1].distance()) : v[0].distance();
-    inside = v[0].f < 0.0 || (mirrored && v[1].f < 0.0);
-  }
-};
-
-Result<FoldElement> makeFold(const Element& e) {
-  Result<CompiledSubvolume> cs = implicit::compileSubvolume(e.subvolume);
-  if (!cs.ok()) return cs.error();
-  FoldElement f;
-  f.subvolume = *cs;
-  f.sign = e.sign;
-  f.blend = e.blend_radius;
-  f.mirrored = e.mirrored;
-  f.mirror = e.mirror;
-  return f;
-}
-
 // The diagonal of a primitive's local bounding box: D_p of the points it parents.
 double boxDiagonal(const implicit::Primitive& p) {
   return 2.0 * glm::length(implicit::localBounds(p).half);
@@ -161,13 +91,15 @@ class Builder {
         rng_(options.seed) {}
 
   Result<implicit::Spectrum> run(SpectrumReport& report, const SpectrumProgress& progress);
+  // The state after the first `levels` levels of `spectrum` (replaySpectrum).
+  Result<LevelState> replay(const implicit::Spectrum& spectrum, int levels);
 
  private:
   Status prepare(SpectrumReport& report);
   Status computeWeights(std::vector<double>& at, bool& all_zero);
   void computeCovered();
-  double matchedFraction(const std::vector<FieldValue>& point_f) const;
-  std::vector<std::uint8_t> exteriorSurface(const std::vector<FieldValue>& cell_f) const;
+  double matchedFraction(const std::vector<FieldSample>& point_f) const;
+  std::vector<std::uint8_t> exteriorSurface(const std::vector<FieldSample>& cell_f) const;
   bool intersectsG(const implicit::Primitive& p) const;
   bool isSelfSymmetric(const implicit::Subvolume& s, const CompiledSubvolume& cs) const;
   double normalizedVolume(double volume) const;
@@ -180,6 +112,12 @@ class Builder {
   // One iteration: finds, checks and applies one element. `level_one` while level 1 is built.
   // Returns false (with `stop` set) when the spectrum ends.
   Result<bool> iterate(bool level_one, LevelReport& level, std::string& stop);
+  // F_G with `fold` folded in, at the cell centres and the points.
+  void foldAll(const FoldElement& fold, std::vector<FieldSample>& cell_new,
+               std::vector<FieldSample>& point_new) const;
+  // Step 9 for an accepted element whose folded values are cell_new and point_new.
+  void apply(const Element& element, const FoldElement& fold, std::vector<FieldSample>&& cell_new,
+             std::vector<FieldSample>&& point_new);
 
   const mesh::TriangleMesh& mesh_;
   SpectrumOptions o_;
@@ -192,11 +130,11 @@ class Builder {
   double box_volume_ = 1.0;
   PointSet m_;
   std::vector<double> radius_;
-  std::vector<FieldValue> point_f_;
+  std::vector<FieldSample> point_f_;
   std::vector<std::uint8_t> visited_;
   diffusion::GridSpec grid_;
   std::vector<glm::dvec3> centers_;
-  std::vector<FieldValue> cell_f_;
+  std::vector<FieldSample> cell_f_;
   std::vector<std::uint8_t> covered_;  // cell centres within match_radius * R_i of a point
   std::unique_ptr<diffusion::DiffusionSolver> solver_;
   std::unique_ptr<CandidateScorer> scorer_;
@@ -208,6 +146,7 @@ class Builder {
   std::vector<Element> elements_;
   double first_score_ = 0.0;
   int wins_[kConstructionCount] = {};
+  int blended_ = 0;             // elements added with a blend radius > 0
   PointSet reference_;          // fidelity samples of the original
   double best_chamfer_ = -1.0;  // the lowest Chamfer distance of the levels so far; -1: none
   // The fidelity guard's measurement of the geometry of the first `checked_elements_` elements,
@@ -243,7 +182,7 @@ Status Builder::prepare(SpectrumReport& report) {
   report.points = static_cast<int>(n);
   try {
     radius_.assign(n, o_.gamma * 1.0);  // parent: the model's box, diagonal 1
-    point_f_.assign(n, FieldValue{});
+    point_f_.assign(n, FieldSample{});
     visited_.assign(n, 0);
   } catch (const std::bad_alloc&) {
     return makeError(ErrorCode::kLimitExceeded, "spectrum: out of memory for the point set");
@@ -265,7 +204,7 @@ Status Builder::prepare(SpectrumReport& report) {
   const std::size_t cells = grid_.cellCount();
   try {
     centers_.resize(cells);
-    cell_f_.assign(cells, FieldValue{});
+    cell_f_.assign(cells, FieldSample{});
     covered_.assign(cells, 0);
   } catch (const std::bad_alloc&) {
     return makeError(ErrorCode::kLimitExceeded, "spectrum: out of memory for the grid");
@@ -381,7 +320,7 @@ Status Builder::computeWeights(std::vector<double>& at, bool& all_zero) {
   return Status::Ok();
 }
 
-double Builder::matchedFraction(const std::vector<FieldValue>& point_f) const {
+double Builder::matchedFraction(const std::vector<FieldSample>& point_f) const {
   double matched = 0.0;
   for (std::size_t i = 0; i < m_.size(); ++i) {
     if (point_f[i].f != kInf && point_f[i].distance() <= o_.match_radius * radius_[i]) {
@@ -393,7 +332,7 @@ double Builder::matchedFraction(const std::vector<FieldValue>& point_f) const {
 
 // Cells outside G reachable from the grid border through cells outside G (flood fill), that
 // touch a cell inside G across a face: the exterior surface an outside observer sees.
-std::vector<std::uint8_t> Builder::exteriorSurface(const std::vector<FieldValue>& cell_f) const {
+std::vector<std::uint8_t> Builder::exteriorSurface(const std::vector<FieldSample>& cell_f) const {
   const glm::ivec3 d = grid_.dims;
   const std::size_t cells = grid_.cellCount();
   std::vector<std::uint8_t> exterior(cells, 0);
@@ -449,7 +388,7 @@ bool Builder::intersectsG(const implicit::Primitive& p) const {
   auto inside = [&](const glm::dvec3& x) {
     const glm::ivec3 c = glm::clamp(glm::ivec3(glm::floor((x - grid_.origin) / grid_.cell_size)),
                                     glm::ivec3(0), grid_.dims - 1);
-    const FieldValue& v = cell_f_[grid_.index(c.x, c.y, c.z)];
+    const FieldSample& v = cell_f_[grid_.index(c.x, c.y, c.z)];
     return v.f < 0.0 || v.distance() < touch;
   };
   if (inside(p.frame.origin)) return true;
@@ -522,6 +461,67 @@ Status Builder::measureLevel(LevelReport& level) {
   level.hausdorff95 = f.hausdorff95;
   if (best_chamfer_ < 0.0 || f.chamfer < best_chamfer_) best_chamfer_ = f.chamfer;
   return Status::Ok();
+}
+
+// Step 9: apply, claim and visit. A point takes the new subvolume as parent only when that
+// shrinks its sphere: a parent is never larger than the one it replaces.
+void Builder::apply(const Element& element, const FoldElement& fold,
+                    std::vector<FieldSample>&& cell_new, std::vector<FieldSample>&& point_new) {
+  const double parent_radius = o_.gamma * boxDiagonal(element.subvolume.primitive);
+  for (std::size_t i = 0; i < m_.size(); ++i) {
+    double d;
+    bool in;
+    fold.contact(m_.positions[i], d, in);
+    if (d <= radius_[i] || in) visited_[i] = 1;
+    if (d <= radius_[i]) radius_[i] = std::min(radius_[i], parent_radius);
+  }
+  cell_f_ = std::move(cell_new);
+  point_f_ = std::move(point_new);
+  elements_.push_back(element);
+}
+
+void Builder::foldAll(const FoldElement& fold, std::vector<FieldSample>& cell_new,
+                      std::vector<FieldSample>& point_new) const {
+  cell_new.resize(cell_f_.size());
+  point_new.resize(m_.size());
+  parallelFor(cell_f_.size(), threads_, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i)
+      cell_new[i] = fold.fold(cell_f_[i], centers_[i]);
+  });
+  parallelFor(m_.size(), threads_, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i)
+      point_new[i] = fold.fold(point_f_[i], m_.positions[i]);
+  });
+}
+
+Result<LevelState> Builder::replay(const implicit::Spectrum& spectrum, int levels) {
+  SpectrumReport report;
+  COAB_TRY(prepare(report));
+  // The file stores the frame as float32: equal within float rounding.
+  const double tolerance = 1e-6 * transform_.scale;
+  if (std::abs(spectrum.transform.scale - transform_.scale) > tolerance ||
+      glm::length(spectrum.transform.offset - transform_.offset) > tolerance) {
+    return makeError(
+        ErrorCode::kInvalidArgument,
+        "replaySpectrum: the spectrum was not built from this mesh (its frame differs)");
+  }
+  for (int l = 0; l < levels; ++l) {
+    for (const Element& element : spectrum.levels[static_cast<std::size_t>(l)].elements) {
+      Result<FoldElement> fold = FoldElement::make(element);
+      if (!fold.ok()) return fold.error();
+      std::vector<FieldSample> cell_new, point_new;
+      foldAll(*fold, cell_new, point_new);
+      apply(element, *fold, std::move(cell_new), std::move(point_new));
+    }
+  }
+  LevelState state;
+  bool all_zero = false;
+  COAB_TRY(computeWeights(state.impact, all_zero));
+  state.positions = m_.positions;
+  state.normals = m_.normals;
+  state.radius = radius_;
+  state.transform = transform_;
+  return state;
 }
 
 Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& stop) {
@@ -669,14 +669,14 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
       element.subvolume = implicit::Subvolume::fromPrimitive(prim);
     }
     implicit::quantizeToFloat32(element);
-    Result<FoldElement> fold = makeFold(element);
+    Result<FoldElement> fold = FoldElement::make(element);
     if (!fold.ok()) continue;  // rounding broke the frame: take the next candidate
 
     // Step 8: the sign, by S_u against S_d (alpha against the beautified subvolume).
-    std::vector<FieldValue> fs(m_.size());
+    std::vector<FieldSample> fs(m_.size());
     parallelFor(m_.size(), threads_, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i) {
-        fs[i] = subvolumeValue(fold->subvolume, m_.positions[i]);
+        fs[i] = subvolumeSample(fold->subvolume(), m_.positions[i]);
       }
     });
     if (!elements_.empty()) {
@@ -689,25 +689,26 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
       }
       element.sign = su >= sd ? Sign::kPositive : Sign::kNegative;
     }
-    if (has_plane_ && !isSelfSymmetric(element.subvolume, fold->subvolume)) {
+    if (has_plane_ && !isSelfSymmetric(element.subvolume, fold->subvolume())) {
       element.mirrored = true;
       element.mirror = plane_;
       implicit::quantizeToFloat32(element);
     }
-    fold = makeFold(element);
+    // Blend where the points the two surfaces claim continue smoothly across the junction
+    // (blending.h); the guards below see the blended geometry.
+    if (o_.blend.enabled && !elements_.empty()) {
+      Result<BlendChoice> b = chooseBlendRadius(m_.positions, radius_, point_f_, element, o_.blend);
+      if (!b.ok()) continue;  // the element does not compile: take the next candidate
+      element.blend_radius = b->radius;
+      implicit::quantizeToFloat32(element);
+    }
+    fold = FoldElement::make(element);
     if (!fold.ok() || !implicit::validateElement(element).ok()) continue;
-    const double volume = normalizedVolume(subvolumeVolume(fold->subvolume));
+    const double volume = normalizedVolume(subvolumeVolume(fold->subvolume()));
 
     // The geometry with the element, at the cells and the points.
-    std::vector<FieldValue> cell_new(cell_f_.size()), point_new(m_.size());
-    parallelFor(cell_f_.size(), threads_, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i)
-        cell_new[i] = fold->fold(cell_f_[i], centers_[i]);
-    });
-    parallelFor(m_.size(), threads_, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i)
-        point_new[i] = fold->fold(point_f_[i], m_.positions[i]);
-    });
+    std::vector<FieldSample> cell_new, point_new;
+    foldAll(*fold, cell_new, point_new);
 
     if (o_.guards && !elements_.empty()) {
       const std::vector<std::uint8_t> shell_after = exteriorSurface(cell_new);
@@ -750,19 +751,7 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
       }
     }
 
-    // Step 9: apply, claim and visit. A point takes the new subvolume as parent only when that
-    // shrinks its sphere: a parent is never larger than the one it replaces.
-    const double parent_radius = o_.gamma * boxDiagonal(element.subvolume.primitive);
-    for (std::size_t i = 0; i < m_.size(); ++i) {
-      double d;
-      bool in;
-      fold->contact(m_.positions[i], d, in);
-      if (d <= radius_[i] || in) visited_[i] = 1;
-      if (d <= radius_[i]) radius_[i] = std::min(radius_[i], parent_radius);
-    }
-    cell_f_ = std::move(cell_new);
-    point_f_ = std::move(point_new);
-    elements_.push_back(element);
+    apply(element, *fold, std::move(cell_new), std::move(point_new));
     if (first_score_ <= 0.0) first_score_ = scores[ci].score;
 
     level.subvolumes += 1;
@@ -772,6 +761,8 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     level.entropy += (element.mirrored ? 2.0 : 1.0) * -std::log(volume);
     level.score = scores[ci].score;
     level.construction = std::string(constructionName(candidates[ci].construction));
+    level.blend_radius = element.blend_radius;
+    if (element.blend_radius > 0.0) ++blended_;
     ++wins_[static_cast<int>(candidates[ci].construction)];
     return true;
   }
@@ -839,6 +830,7 @@ Result<implicit::Spectrum> Builder::run(SpectrumReport& report, const SpectrumPr
   for (int k = 0; k < kConstructionCount; ++k)
     report.construction_wins[k] = wins_[k];
   report.cpu_fallbacks = fallbacks_;
+  report.blended_elements = blended_;
   report.seconds = secondsSince(t0);
   if (spectrum.levels.empty()) {
     return makeError(ErrorCode::kEmpty, "spectrum: no level could be built (" + stop + ")");
@@ -860,6 +852,7 @@ Status validateSpectrumOptions(const SpectrumOptions& o) {
   COAB_TRY(validatePoolOptions(o.pool));
   COAB_TRY(validateScoringOptions(o.scoring));
   COAB_TRY(validateBeautifyOptions(o.beautify));
+  COAB_TRY(validateBlendOptions(o.blend));
   if (o.max_guard_tries < 1 || o.max_guard_tries > 1000)
     return bad("guard tries must be in [1, 1000]");
   if (!(o.visited_fraction > 0.0 && o.visited_fraction <= 1.0)) {
@@ -898,6 +891,21 @@ Status validateSpectrumOptions(const SpectrumOptions& o) {
   }
   if (o.threads < 0 || o.threads > 256) return bad("threads must be in [0, 256]");
   return Status::Ok();
+}
+
+Result<LevelState> replaySpectrum(const mesh::TriangleMesh& mesh, const SpectrumOptions& options,
+                                  const implicit::Spectrum& spectrum, int levels) {
+  COAB_TRY(validateSpectrumOptions(options));
+  if (mesh.triangles.empty())
+    return makeError(ErrorCode::kEmpty, "replaySpectrum: the mesh has no triangle");
+  if (levels < 0 || levels > spectrum.levelCount()) {
+    return makeError(ErrorCode::kInvalidArgument, "replaySpectrum: levels must be in [0, " +
+                                                      std::to_string(spectrum.levelCount()) + "]");
+  }
+  SpectrumOptions cpu = options;
+  cpu.backend = Backend::kCpu;
+  Builder replayer(mesh, cpu, nullptr);
+  return replayer.replay(spectrum, levels);
 }
 
 Result<implicit::Spectrum> buildSpectrum(const mesh::TriangleMesh& mesh,

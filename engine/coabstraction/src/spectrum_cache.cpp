@@ -108,6 +108,11 @@ std::string spectrumOptionsKey(const abstraction::SpectrumOptions& o) {
   add("min_points", std::to_string(o.beautify.min_points));
   add("max_lipschitz", fmt(o.beautify.max_lipschitz));
   add("beautify", o.beautify_faces ? "1" : "0");
+  add("blend", o.blend.enabled ? "1" : "0");
+  for (double c : o.blend.ladder)
+    add("blend_ladder", fmt(c));
+  add("blend_improvement", fmt(o.blend.min_improvement));
+  add("blend_points", std::to_string(o.blend.min_junction_points));
   add("guards", o.guards ? "1" : "0");
   add("symmetry", o.symmetry ? "1" : "0");
   add("guard_tries", std::to_string(o.max_guard_tries));

@@ -21,22 +21,24 @@
 //     as scoring every candidate;
 //  7. beautification of the best (beautify.h, eq. 4);
 //  8. sign by S_u against S_d (section 3.3.2; alpha against the beautified subvolume, d_i =
-//     |F_s(x_i)| / |grad F_s|), then the guards: the outer-shell guard (the subvolume must change
-//     at least 1 in 1,000 of G's exterior surface cells, the exterior found by flood fill from the
-//     grid border) and the monotonicity guard (it must not lower the matched fraction of M, a
-//     point being matched when |F_G(x_i)| / |grad| <= m R_i), and two not in DESIGN.md: the
-//     explained-shell guard: of the exterior surface cells the subvolume creates (exterior surface
-//     after, not before), at least `min_new_shell_matched` must be matched (a centre within m R_i
-//     of a point, as in step 2). Without it a block under a chair's seat, whose faces pass through
-//     the four legs and the rails, beat every single leg, and its empty sides stayed for the rest
-//     of the spectrum; and, after level 1, the
-//     fidelity guard: the geometry with the subvolume, measured as the level report measures it
-//     (fidelity.h), must have a Chamfer distance at most (1 + `max_fidelity_loss`) times the
-//     lowest of the levels so far. Without it a negative box inside a chair's seat hollowed the
-//     seat to a skin thinner than a cell: every seat point stayed near the skin, so the
-//     monotonicity guard passed, while the seat vanished from the tessellation (Chamfer 0.006 to
-//     0.027, scopia_chair4). All run with `guards`; a candidate that fails one is replaced by the
-//     next best, up to `max_guard_tries`;
+//     |F_s(x_i)| / |grad F_s|), the mirror decision (step 9), and the blend radius with which the
+//     element joins G (blending.h: a blend where the points both surfaces claim fit it at least
+//     10% better than the sharp junction; `blend`). Then the guards, on the blended geometry: the
+//     outer-shell guard (the subvolume must change at least 1 in 1,000 of G's exterior surface
+//     cells, the exterior found by flood fill from the grid border) and the monotonicity guard
+//     (it must not lower the matched fraction of M, a point being matched when |F_G(x_i)| / |grad|
+//     <= m R_i), and two not in DESIGN.md: the explained-shell guard: of the exterior surface
+//     cells the subvolume creates (exterior surface after, not before), at least
+//     `min_new_shell_matched` must be matched (a centre within m R_i of a point, as in step 2).
+//     Without it a block under a chair's seat, whose faces pass through the four legs and the
+//     rails, beat every single leg, and its empty sides stayed for the rest of the spectrum; and,
+//     after level 1, the fidelity guard: the geometry with the subvolume, measured as the level
+//     report measures it (fidelity.h), must have a Chamfer distance at most (1 +
+//     `max_fidelity_loss`) times the lowest of the levels so far. Without it a negative box inside
+//     a chair's seat hollowed the seat to a skin thinner than a cell: every seat point stayed
+//     near the skin, so the monotonicity guard passed, while the seat vanished from the
+//     tessellation (Chamfer 0.006 to 0.027, scopia_chair4). All run with `guards`; a candidate
+//     that fails one is replaced by the next best, up to `max_guard_tries`;
 //  9. the element (mirrored in the symmetry plane when one was found and the subvolume is not
 //     itself symmetric) is rounded to float32 as the files store it and added to G; points whose
 //     influence sphere meets its surface take it as parent when it is the smaller (R_i = min(R_i,
@@ -68,6 +70,7 @@
 #include <vector>
 
 #include "coab/abstraction/beautify.h"
+#include "coab/abstraction/blending.h"
 #include "coab/abstraction/candidates.h"
 #include "coab/abstraction/scoring.h"
 #include "coab/core/result.h"
@@ -93,9 +96,10 @@ struct SpectrumOptions {
   ScoringOptions scoring;      // scoring.area_exponent: k = 3 (paper: 1)
   BeautifyOptions beautify;
   bool beautify_faces = true;  // false: subvolumes are the basic primitives
+  BlendOptions blend;          // blend.enabled = false: every junction sharp
   bool guards = true;          // every guard of step 8 (and the fidelity guard)
   bool symmetry = true;        // mirrored pairs in a global symmetry plane
-  int max_guard_tries = 20;
+  int max_guard_tries = 40;    // [1, 1000]; 40 since stop 15 (docs/SPECTRA.md: 20 against 40)
   double visited_fraction = 0.75;
   int max_level_one_subvolumes = 32;
   double matched_fraction_stop = 0.98;
@@ -137,6 +141,7 @@ struct LevelReport {
   int guard_rejections = 0;
   int fidelity_rejections = 0;  // of guard_rejections, by the fidelity guard
   std::string construction;     // constructionName of the level's last element
+  double blend_radius = 0.0;    // of the level's last element (blending.h); 0 = sharp
   double seconds = 0.0;
 };
 
@@ -152,11 +157,32 @@ struct SpectrumReport {
   int cpu_fallbacks = 0;
   // Winners per construction over all levels, in Construction order.
   int construction_wins[kConstructionCount] = {};
+  int blended_elements = 0;  // elements added with a blend radius > 0 (blending.h)
 };
 
 // Progress callback: called after every iteration (level being built, iterations so far within
 // it, the report so far).
 using SpectrumProgress = std::function<void(int level, int iteration, const SpectrumReport&)>;
+
+// What the level loop sees after some levels: M in the normalized frame, each point's influence
+// radius R_i and its impact factor P_i (eq. 1) for the next iteration.
+struct LevelState {
+  implicit::ModelTransform transform;  // world = transform.apply(frame point)
+  std::vector<glm::dvec3> positions;   // M, frame units
+  std::vector<glm::dvec3> normals;
+  std::vector<double> radius;  // R_i
+  std::vector<double> impact;  // P_i, summing to 1 (all 0 when every point is explained)
+};
+
+// Replays the first `levels` levels of `spectrum`, which buildSpectrum made from `mesh` with
+// `options` (the seed and point options decide M): every element is applied and claims points as
+// in step 9, then steps 2-4 give the weights of the next iteration. With levels = L, scoring a
+// pool against the result (scoring.h) reproduces level L + 1's scores: a diagnostic for asking
+// why a candidate did or did not win. Always on the CPU path. Errors: validateSpectrumOptions;
+// kEmpty (no triangle); kInvalidArgument (levels outside [0, levelCount], or a spectrum whose
+// frame is not this mesh's).
+Result<LevelState> replaySpectrum(const mesh::TriangleMesh& mesh, const SpectrumOptions& options,
+                                  const implicit::Spectrum& spectrum, int levels);
 
 // Builds the spectrum of `mesh`. `context` is used for Backend::kGpu (must then be non-null).
 // Errors: validateSpectrumOptions; kEmpty (no level could be built: the report says why);
