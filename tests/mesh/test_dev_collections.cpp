@@ -10,9 +10,9 @@
 // files that are empty, malformed or use an unsupported feature; the manifest's note column says
 // what is wrong with each, and the loader must refuse it with that ErrorCode and name the file.
 //
-// Cache: $COAB_DATA_DIR, else $XDG_CACHE_HOME/coabstract/data, else $HOME/.cache/coabstract/data
-// (the same rule as fetch_data.sh). A file missing from the cache skips its test, unless
-// COAB_REQUIRE_DATA=1, which turns that into a failure (for CI that has fetched the data).
+// Cache: tests/dev_data.h (the rule fetch_data.sh uses). A file missing from the cache skips its
+// test, unless COAB_REQUIRE_DATA=1, which turns that into a failure (for CI that has fetched the
+// data).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -36,6 +36,7 @@
 #include "coab/core/result.h"
 #include "coab/mesh/mesh_io.h"
 #include "coab/mesh/triangle_mesh.h"
+#include "dev_data.h"
 
 namespace coab::mesh {
 namespace {
@@ -164,21 +165,11 @@ std::optional<ErrorCode> errorCodeFromName(const std::string& name) {
   return it->second;
 }
 
-// The cache folder, by the rule fetch_data.sh uses.
 fs::path dataCacheDir() {
-  if (const char* dir = std::getenv("COAB_DATA_DIR"); dir && *dir) return dir;
-  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) {
-    return fs::path(xdg) / "coabstract" / "data";
-  }
-  if (const char* home = std::getenv("HOME"); home && *home) {
-    return fs::path(home) / ".cache" / "coabstract" / "data";
-  }
-  return {};
+  return coab::testing::devDataDir();
 }
-
 bool dataRequired() {
-  const char* value = std::getenv("COAB_REQUIRE_DATA");
-  return value && std::string(value) == "1";
+  return coab::testing::devDataRequired();
 }
 
 // Bounding-box extent of all positions as stored (what the inventory measured; the finalized
