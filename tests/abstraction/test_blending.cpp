@@ -156,6 +156,20 @@ TEST(Blending, AMirroredPairIsJudgedAtBothHalves) {
   Element single = wall(0.4, 0.6);
   const BlendChoice one = choose(junctionOf(profile), single);
   EXPECT_GT(pair.junction_points, one.junction_points + 100);
+  // Given the direct half's values (as the builder passes them), the choice is the same, field for
+  // field.
+  const Junction j = junctionOf(profile);
+  Result<FoldElement> fold = FoldElement::make(e);
+  ASSERT_TRUE(fold.ok());
+  std::vector<FieldSample> direct;
+  for (const glm::dvec3& x : j.points)
+    direct.push_back(subvolumeSample(fold->subvolume(), x));
+  Result<BlendChoice> given = chooseBlendRadius(j.points, j.radius, j.before, e, {}, direct);
+  ASSERT_TRUE(given.ok());
+  EXPECT_EQ(given->radius, pair.radius);
+  EXPECT_EQ(given->junction_points, pair.junction_points);
+  EXPECT_EQ(given->sharp_error, pair.sharp_error);
+  EXPECT_EQ(given->error, pair.error);
   EXPECT_GE(pair.radius, 0.5 * kFillet);
   EXPECT_LE(pair.radius, 2.0 * kFillet);
 }

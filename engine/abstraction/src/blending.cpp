@@ -43,10 +43,11 @@ bool mayReach(const implicit::CompiledSubvolume& cs, const glm::dvec3& x, double
 Result<BlendChoice> chooseBlendRadius(std::span<const glm::dvec3> points,
                                       std::span<const double> radius,
                                       std::span<const FieldSample> before,
-                                      const implicit::Element& element,
-                                      const BlendOptions& options) {
+                                      const implicit::Element& element, const BlendOptions& options,
+                                      std::span<const FieldSample> direct) {
   COAB_TRY(validateBlendOptions(options));
-  if (radius.size() != points.size() || before.size() != points.size()) {
+  if (radius.size() != points.size() || before.size() != points.size() ||
+      (!direct.empty() && direct.size() != points.size())) {
     return makeError(ErrorCode::kInvalidArgument,
                      "chooseBlendRadius: points, radii and values differ in length");
   }
@@ -67,11 +68,21 @@ Result<BlendChoice> chooseBlendRadius(std::span<const glm::dvec3> points,
     const double r = radius[i];
     if (before[i].f == inf || !(before[i].distance() <= r)) continue;
     const glm::dvec3& x = points[i];
-    const bool direct = mayReach(fold->subvolume(), x, r);
-    const bool image =
-        fold->mirrored() && mayReach(fold->subvolume(), element.mirror.reflect(x), r);
-    if (!direct && !image) continue;
-    const FoldElement::Values v = fold->values(x);
+    FoldElement::Values v;
+    if (direct.empty()) {
+      const bool near_direct = mayReach(fold->subvolume(), x, r);
+      const bool near_image =
+          fold->mirrored() && mayReach(fold->subvolume(), element.mirror.reflect(x), r);
+      if (!near_direct && !near_image) continue;
+      v = fold->values(x);
+    } else {  // the direct half is given; the image is evaluated wherever it can matter
+      v.direct = direct[i];
+      if (fold->mirrored()) {
+        const glm::dvec3 y = element.mirror.reflect(x);
+        if (!(v.direct.distance() <= r) && !mayReach(fold->subvolume(), y, r)) continue;
+        v.image = subvolumeSample(fold->subvolume(), y);
+      }
+    }
     const double d =
         fold->mirrored() ? std::min(v.direct.distance(), v.image.distance()) : v.direct.distance();
     if (!(d <= r)) continue;

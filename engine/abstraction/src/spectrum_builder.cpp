@@ -697,7 +697,8 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     // Blend where the points the two surfaces claim continue smoothly across the junction
     // (blending.h); the guards below see the blended geometry.
     if (o_.blend.enabled && !elements_.empty()) {
-      Result<BlendChoice> b = chooseBlendRadius(m_.positions, radius_, point_f_, element, o_.blend);
+      Result<BlendChoice> b =
+          chooseBlendRadius(m_.positions, radius_, point_f_, element, o_.blend, fs);
       if (!b.ok()) continue;  // the element does not compile: take the next candidate
       element.blend_radius = b->radius;
       implicit::quantizeToFloat32(element);

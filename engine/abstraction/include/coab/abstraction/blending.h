@@ -56,13 +56,15 @@ struct BlendChoice {
 
 // The blend radius of `element` joining the geometry whose values at `points` are `before` (F_G
 // and the defining term's gradient norm, as the builder caches them; f = +infinity: G empty).
-// `radius` holds R_i. The element's own blend_radius is ignored. Spans of equal length (else
-// kInvalidArgument); an empty G, a disabled option or a junction under min_junction_points gives
-// radius 0. Errors: validateBlendOptions, those of implicit::compileSubvolume.
+// `radius` holds R_i. The element's own blend_radius is ignored. `direct`, when not empty, holds
+// subvolumeSample of the element's subvolume at every point (the builder has them from the sign
+// test): the same values, so the same choice, without evaluating them again. Spans of equal length
+// (else kInvalidArgument); an empty G, a disabled option or a junction under min_junction_points
+// gives radius 0. Errors: validateBlendOptions, those of implicit::compileSubvolume.
 Result<BlendChoice> chooseBlendRadius(std::span<const glm::dvec3> points,
                                       std::span<const double> radius,
                                       std::span<const FieldSample> before,
-                                      const implicit::Element& element,
-                                      const BlendOptions& options);
+                                      const implicit::Element& element, const BlendOptions& options,
+                                      std::span<const FieldSample> direct = {});
 
 }  // namespace coab::abstraction
