@@ -2,8 +2,10 @@
 // the blend is the quadratic smooth minimum of geometry.h.
 #include "coab/abstraction/blending.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 #include <vector>
 
 namespace coab::abstraction {

@@ -497,8 +497,10 @@ void Builder::foldAll(const FoldElement& fold, std::vector<FieldSample>& cell_ne
 Result<LevelState> Builder::replay(const implicit::Spectrum& spectrum, int levels) {
   SpectrumReport report;
   COAB_TRY(prepare(report));
-  // The file stores the frame as float32: equal within float rounding.
-  const double tolerance = 1e-6 * transform_.scale;
+  // The file stores the frame as float32: equal within float rounding (relative 6e-8 of each
+  // number; 1e-6 of the largest leaves a margin).
+  const double tolerance =
+      1e-6 * std::max(transform_.scale, std::max(glm::length(transform_.offset), 1e-30));
   if (std::abs(spectrum.transform.scale - transform_.scale) > tolerance ||
       glm::length(spectrum.transform.offset - transform_.offset) > tolerance) {
     return makeError(
