@@ -165,13 +165,6 @@ std::optional<ErrorCode> errorCodeFromName(const std::string& name) {
   return it->second;
 }
 
-fs::path dataCacheDir() {
-  return coab::testing::devDataDir();
-}
-bool dataRequired() {
-  return coab::testing::devDataRequired();
-}
-
 // Bounding-box extent of all positions as stored (what the inventory measured; the finalized
 // mesh's bbox leaves out unreferenced vertices).
 glm::dvec3 rawExtent(const RawMesh& raw) {
@@ -210,10 +203,10 @@ class DevCollectionFile : public ::testing::TestWithParam<DevFile> {};
 TEST_P(DevCollectionFile, LoadsAsTheInventorySays) {
   const DevFile& row = GetParam();
   ASSERT_TRUE(row.manifest_error.empty()) << row.manifest_error;
-  const fs::path cache = dataCacheDir();
+  const fs::path cache = coab::testing::devDataDir();
   const fs::path path = cache / row.collection / row.file;
   if (cache.empty() || !fs::is_regular_file(path)) {
-    if (dataRequired()) {
+    if (coab::testing::devDataRequired()) {
       FAIL() << path << " is missing and COAB_REQUIRE_DATA=1: run scripts/fetch_data.sh";
     }
     GTEST_SKIP() << path << " is not in the data cache: run scripts/fetch_data.sh";

@@ -69,22 +69,17 @@ Result<BlendChoice> chooseBlendRadius(std::span<const glm::dvec3> points,
   for (std::size_t i = 0; i < points.size(); ++i) {
     const double r = radius[i];
     if (before[i].f == inf || !(before[i].distance() <= r)) continue;
+    // A half is evaluated only where it may reach (a given direct half is known exactly), and
+    // then exactly, so the junction's values do not depend on whether `direct` was given.
     const glm::dvec3& x = points[i];
+    const glm::dvec3 y = fold->mirrored() ? element.mirror.reflect(x) : x;
+    const bool near_direct =
+        direct.empty() ? mayReach(fold->subvolume(), x, r) : direct[i].distance() <= r;
+    const bool near_image = fold->mirrored() && mayReach(fold->subvolume(), y, r);
+    if (!near_direct && !near_image) continue;
     FoldElement::Values v;
-    if (direct.empty()) {
-      const bool near_direct = mayReach(fold->subvolume(), x, r);
-      const bool near_image =
-          fold->mirrored() && mayReach(fold->subvolume(), element.mirror.reflect(x), r);
-      if (!near_direct && !near_image) continue;
-      v = fold->values(x);
-    } else {  // the direct half is given; the image is evaluated wherever it can matter
-      v.direct = direct[i];
-      if (fold->mirrored()) {
-        const glm::dvec3 y = element.mirror.reflect(x);
-        if (!(v.direct.distance() <= r) && !mayReach(fold->subvolume(), y, r)) continue;
-        v.image = subvolumeSample(fold->subvolume(), y);
-      }
-    }
+    v.direct = direct.empty() ? subvolumeSample(fold->subvolume(), x) : direct[i];
+    if (fold->mirrored()) v.image = subvolumeSample(fold->subvolume(), y);
     const double d =
         fold->mirrored() ? std::min(v.direct.distance(), v.image.distance()) : v.direct.distance();
     if (!(d <= r)) continue;

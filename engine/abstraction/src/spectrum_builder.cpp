@@ -907,6 +907,7 @@ Result<LevelState> replaySpectrum(const mesh::TriangleMesh& mesh, const Spectrum
   }
   SpectrumOptions cpu = options;
   cpu.backend = Backend::kCpu;
+  cpu.fidelity_samples = 0;  // the replay measures no level: no reference samples to draw
   Builder replayer(mesh, cpu, nullptr);
   return replayer.replay(spectrum, levels);
 }
