@@ -5,10 +5,10 @@
 // Progress goes to stderr (one line per level: level, subvolumes, candidates scored, time, an
 // estimate of the time left) unless --quiet. With --json the last stdout line is one JSON object:
 // file, output, levels, seconds, stop_reason, backend, points, symmetry_planes, cpu_fallbacks
-// (GPU backend: pools the device refused, scored on the CPU), blended_elements, construction_wins
-// and per_level (subvolumes, sign, mirrored, volume, entropy, chamfer, hausdorff95, score,
-// matched_fraction, visited_fraction, candidates, guard_rejections, fidelity_rejections,
-// construction, blend_radius, seconds).
+// (GPU backend: pools the device refused, scored on the CPU), blended_elements, merged_faces,
+// construction_wins and per_level (subvolumes, sign, mirrored, volume, entropy, chamfer,
+// hausdorff95, score, matched_fraction, visited_fraction, candidates, guard_rejections,
+// fidelity_rejections, construction, blend_radius, merged_faces, seconds).
 // Exit codes: 0 ok; 1 the mesh cannot be read or no level could be built, or an output cannot be
 // written; 2 usage (an option out of range, --backend gpu without a usable device).
 #include <cmath>
@@ -58,6 +58,7 @@ nlohmann::json levelJson(const abstraction::LevelReport& l) {
           {"fidelity_rejections", l.fidelity_rejections},
           {"construction", l.construction},
           {"blend_radius", num(l.blend_radius)},
+          {"merged_faces", l.merged_faces},
           {"seconds", num(l.seconds)}};
 }
 
@@ -142,6 +143,7 @@ int runSpectrum(const SpectrumCliOptions& o) {
     j["symmetry_planes"] = report.symmetry_planes;
     j["cpu_fallbacks"] = report.cpu_fallbacks;
     j["blended_elements"] = report.blended_elements;
+    j["merged_faces"] = report.merged_faces;
     nlohmann::json wins = nlohmann::json::object();
     for (int k = 0; k < abstraction::kConstructionCount; ++k) {
       wins[std::string(abstraction::constructionName(static_cast<abstraction::Construction>(k)))] =

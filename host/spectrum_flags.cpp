@@ -35,6 +35,9 @@ void addSpectrumFlags(CLI::App* cmd, SpectrumFlags& flags) {
   cmd->add_flag("--no-beautify", flags.no_beautify, "Keep the basic primitives (no eq. 4 fits)");
   cmd->add_flag("--no-blend", flags.no_blend,
                 "Sharp junctions only (no blending where continuity is found)");
+  cmd->add_flag("--merge", flags.merge,
+                "Merge faces onto the abstraction's flat faces where the points allow (paper "
+                "3.3.2; off by default)");
   cmd->add_flag("--no-symmetry", flags.no_symmetry, "Do not mirror subvolumes in symmetry planes");
   cmd->add_option("--backend", flags.backend, "cpu (default) or gpu (Vulkan compute)");
   cmd->add_option("--threads", flags.threads, "CPU threads (default: all)");
@@ -55,6 +58,7 @@ int spectrumOptionsFromFlags(const SpectrumFlags& flags, const char* command,
   if (flags.guard_tries != -1) options.max_guard_tries = flags.guard_tries;
   options.beautify_faces = !flags.no_beautify;
   options.blend.enabled = !flags.no_blend;
+  options.merge = flags.merge;
   options.symmetry = !flags.no_symmetry;
   options.threads = flags.threads;
   if (flags.points == "surface") {

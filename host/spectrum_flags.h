@@ -31,6 +31,7 @@ struct SpectrumFlags {
   int guard_tries = -1;  // -1: the builder's default
   bool no_beautify = false;
   bool no_blend = false;
+  bool merge = false;
   bool no_symmetry = false;
   std::string backend = "cpu";
   int threads = 0;
@@ -38,8 +39,7 @@ struct SpectrumFlags {
 
 // Registers --seed, --pool, --gamma, --grid, --points, --area-exponent, --matched-stop,
 // --match-radius, --max-fidelity-loss, --guard-tries, --no-guards, --no-beautify, --no-blend,
-// --no-symmetry,
-// --backend and --threads on `cmd`.
+// --merge, --no-symmetry, --backend and --threads on `cmd`.
 void addSpectrumFlags(CLI::App* cmd, SpectrumFlags& flags);
 
 // The builder options the flags ask for, validated, and the GPU context for --backend gpu (null

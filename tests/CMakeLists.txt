@@ -119,6 +119,7 @@ coab_add_test(coab_abstraction_tests LABEL cpu
     abstraction/test_blending.cpp
     abstraction/test_candidates.cpp
     abstraction/test_fidelity.cpp
+    abstraction/test_merging.cpp
     abstraction/test_point_set.cpp
     abstraction/test_scoring_cpu.cpp
     abstraction/test_spectrum_builder.cpp

@@ -7,6 +7,7 @@ add_library(coab_abstraction
   src/candidates.cpp
   src/fidelity.cpp
   src/incremental_field.cpp
+  src/merging.cpp
   src/point_set.cpp
   src/scoring_cpu.cpp
   src/scoring_gpu.cpp

@@ -9,9 +9,11 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include "abstraction/spectrum_test_meshes.h"
 #include "coab/abstraction/fidelity.h"
+#include "coab/abstraction/merging.h"
 #include "coab/abstraction/point_set.h"
 #include "coab/abstraction/scoring.h"
 #include "coab/abstraction/spectrum_builder.h"
@@ -129,6 +131,48 @@ TEST(SpectrumBuilder, TheFidelityGuardKeepsEveryLaterLevelNearTheBest) {
   EXPECT_EQ(f->hausdorff95, report.levels.back().hausdorff95);
 }
 
+TEST(SpectrumBuilder, MergedFacesLieOnPlanesOfTheLevelsBefore) {
+  // With surface merging on (merging.h), every merged face is the plane of a flat face of an
+  // earlier element: so for each element, at least as many of its flat faces as the level report
+  // says were merged lie on one of flatFacePlanes(the elements before it), up to the float32
+  // rounding of the stored elements (1e-5 in normal and offset; the frame is unit-diagonal). Off
+  // (the default), nothing is merged.
+  const mesh::TriangleMesh m = table();
+  SpectrumOptions o = smallOptions();
+  SpectrumReport off;
+  ASSERT_TRUE(buildSpectrum(m, o, &off).ok());
+  EXPECT_EQ(off.merged_faces, 0);
+  o.merge = true;
+  SpectrumReport report;
+  Result<implicit::Spectrum> s = buildSpectrum(m, o, &report);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  ASSERT_GT(report.merged_faces, 0) << "the table no longer exercises merging";
+  std::vector<implicit::Element> before;
+  int total = 0;
+  for (std::size_t l = 0; l < s->levels.size(); ++l) {
+    int on_planes = 0;
+    for (const implicit::Element& e : s->levels[l].elements) {
+      const std::vector<SurfacePlane> earlier = flatFacePlanes(before);
+      implicit::Element alone = e;
+      alone.mirrored = false;
+      for (const SurfacePlane& p : flatFacePlanes(std::span(&alone, 1))) {
+        for (const SurfacePlane& q : earlier) {
+          const double side = glm::dot(p.normal, q.normal) < 0.0 ? -1.0 : 1.0;
+          if (glm::length(p.normal - side * q.normal) < 1e-5 &&
+              std::abs(p.offset - side * q.offset) < 1e-5) {
+            ++on_planes;
+            break;
+          }
+        }
+      }
+      before.push_back(e);
+    }
+    EXPECT_GE(on_planes, report.levels[l].merged_faces) << "level " << l + 1;
+    total += report.levels[l].merged_faces;
+  }
+  EXPECT_EQ(total, report.merged_faces);
+}
+
 TEST(SpectrumBuilder, ReplayReproducesTheNextLevelsScores) {
   // replaySpectrum rebuilds the loop's state after L levels (the elements applied and claiming
   // points, then the diffusion weights), so scoring level L + 1's winner against it must give the
@@ -184,6 +228,9 @@ TEST(SpectrumBuilder, OptionsAreValidated) {
   EXPECT_FALSE(validateSpectrumOptions(o).ok());
   o = SpectrumOptions{};
   o.max_fidelity_loss = -0.1;
+  EXPECT_FALSE(validateSpectrumOptions(o).ok());
+  o = SpectrumOptions{};
+  o.beautify.merge_tolerance = -1.0;
   EXPECT_FALSE(validateSpectrumOptions(o).ok());
   o = SpectrumOptions{};
   o.backend = Backend::kGpu;  // without a context

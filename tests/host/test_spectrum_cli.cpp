@@ -50,8 +50,10 @@ TEST(SpectrumCli, JsonContractAndOutputs) {
     EXPECT_GE(l["chamfer"].get<double>(), 0.0);
     EXPECT_GE(l["hausdorff95"].get<double>(), 0.0);
     EXPECT_GE(l["blend_radius"].get<double>(), 0.0);  // 0: every junction of the level sharp
+    EXPECT_EQ(l["merged_faces"].get<int>(), 0);       // merging is off by default
   }
   EXPECT_GE(j["blended_elements"].get<int>(), 0);
+  EXPECT_EQ(j["merged_faces"].get<int>(), 0);
   EXPECT_FALSE(j["stop_reason"].get<std::string>().empty());
   // The spectrum reads back with the same level count; the sheet is a PNG.
   const auto info = runCli("info --json '" + out.string() + "'", false);
@@ -60,6 +62,26 @@ TEST(SpectrumCli, JsonContractAndOutputs) {
   const std::string png = readAll(sheet);
   ASSERT_GE(png.size(), 8u);
   EXPECT_EQ(png.substr(1, 3), "PNG");
+}
+
+TEST(SpectrumCli, MergeFlagTurnsMergingOn) {
+  // --merge (surface merging, merging.h): the report's total is the sum of its levels', and the
+  // spectrum differs from the default's only where a face was merged (same bytes when none was).
+  const fs::path dir = tempDir("merge");
+  const auto merged = runCli(
+      "spectrum '" + kPyramid + "' -o '" + (dir / "m.coab").string() + "' --json --merge" + kFast,
+      false);
+  ASSERT_EQ(merged.exit_code, 0) << merged.output;
+  const nlohmann::json j = nlohmann::json::parse(merged.lastLine());
+  int sum = 0;
+  for (const nlohmann::json& l : j["per_level"])
+    sum += l["merged_faces"].get<int>();
+  EXPECT_EQ(sum, j["merged_faces"].get<int>());
+  const auto plain =
+      runCli("spectrum '" + kPyramid + "' -o '" + (dir / "p.coab").string() + "'" + kFast, false);
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  const bool same = readAll(dir / "m.coab") == readAll(dir / "p.coab");
+  EXPECT_EQ(same, sum == 0);
 }
 
 TEST(SpectrumCli, SameSeedSameBytes) {

@@ -13,6 +13,9 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <numbers>
+#include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -271,6 +274,16 @@ double exponentialError(const Cluster& c, const double* coef, int k, double limi
   return sum;
 }
 
+// d / R_i of cluster point i from the surface base + P (P with coefficients coef[0..k)), the
+// height clamped as in exponentialError, and the result at most kSaturation.
+double scaledOffset(const Cluster& c, const double* coef, int k, int i) {
+  double h = c.base[i];
+  for (int q = 0; q < k; ++q)
+    h += coef[q] * c.basis[static_cast<size_t>(q) * c.n + i];
+  const double surface = h < c.lo ? c.lo : (h > c.hi ? c.hi : h);
+  return std::min(std::abs(c.target[i] - surface) * c.inv_r[i], kSaturation);
+}
+
 // Least squares min |A x - b| by Householder QR. `a` is m x k, column-major (a[j * m + i]), and is
 // overwritten, as is b. False when a column's part outside the span of the previous ones is under
 // kRankTolerance of its norm (or zero): the subset does not determine the polynomial.
@@ -395,8 +408,10 @@ DegreeFit fitDegree(const Cluster& c, int degree, int trials, double limit, Rng&
 }
 
 // The degree loop of beautify.h for one face; fills `fit` and returns the face's polynomial.
+// `planes`: G's flat faces in the primitive's local frame (merging.h).
 FacePolynomial fitFace(const Cluster& c, const BeautifyOptions& options, Rng& rng, FaceFit& fit,
-                       const std::function<bool(const FacePolynomial&)>& steep) {
+                       const std::function<bool(const FacePolynomial&)>& steep,
+                       std::span<const SurfacePlane> planes) {
   FacePolynomial current;  // the primitive's own face
   const double zero = 0.0;
   double current_error = exponentialError(c, &zero, 1, kInf);
@@ -429,6 +444,36 @@ FacePolynomial fitFace(const Cluster& c, const BeautifyOptions& options, Rng& rn
     fit.degree = degree;
     fit.error = current_error;
   }
+  if (c.kind != FaceKind::kPlanar || planes.empty()) return current;
+
+  // Surface merging (merging.h): over the points S claims (d_S <= R_i), the plane of G of least E
+  // under the bar, the first on ties.
+  const int k = implicit::coefficientCount(c.kind, current.degree);
+  std::vector<int> band;
+  double band_error = 0.0;
+  for (int i = 0; i < c.n; ++i) {
+    const double x = scaledOffset(c, current.coefficients.data(), k, i);
+    if (x > 1.0) continue;
+    band.push_back(i);
+    band_error += 1.0 - expNegative(x);
+  }
+  if (static_cast<int>(band.size()) < options.min_points) return current;
+  const double min_cos = std::cos(options.merge_max_angle_degrees * (std::numbers::pi / 180.0));
+  double best = (1.0 + options.merge_tolerance) * band_error + floor;
+  for (std::size_t p = 0; p < planes.size(); ++p) {
+    const std::optional<FacePolynomial> poly = planeOnFace(c.frame, planes[p], min_cos);
+    if (!poly) continue;
+    double e = 0.0;
+    for (std::size_t j = 0; j < band.size() && e < best; ++j)
+      e += 1.0 - expNegative(scaledOffset(c, poly->coefficients.data(), 3, band[j]));
+    if (!(e < best) || !admissible(c, *poly) || steep(*poly)) continue;
+    best = e;
+    current = *poly;
+    fit.fitted = true;
+    fit.degree = 1;
+    fit.error = exponentialError(c, current.coefficients.data(), 3, kInf);
+    fit.merged_plane = static_cast<int>(p);
+  }
   return current;
 }
 
@@ -456,13 +501,22 @@ Status validateBeautifyOptions(const BeautifyOptions& options) {
     return invalid("beautify max_lipschitz is " + std::to_string(options.max_lipschitz) +
                    " (must be in [1, 1e6])");
   }
+  if (!(options.merge_tolerance >= 0.0 && options.merge_tolerance <= 10.0)) {
+    return invalid("beautify merge_tolerance is " + std::to_string(options.merge_tolerance) +
+                   " (must be in [0, 10])");
+  }
+  if (!(options.merge_max_angle_degrees >= 0.0 && options.merge_max_angle_degrees <= 45.0)) {
+    return invalid("beautify merge_max_angle_degrees is " +
+                   std::to_string(options.merge_max_angle_degrees) + " (must be in [0, 45])");
+  }
   return Status::Ok();
 }
 
 Result<implicit::Subvolume> beautify(const implicit::Primitive& primitive,
                                      std::span<const glm::dvec3> positions,
                                      std::span<const double> radius, Rng& rng,
-                                     const BeautifyOptions& options, BeautifyReport* report) {
+                                     const BeautifyOptions& options, BeautifyReport* report,
+                                     std::span<const SurfacePlane> planes) {
   COAB_TRY(validateBeautifyOptions(options));
   if (Status s = implicit::validatePrimitive(primitive); !s.ok()) {
     return s.error().withContext("beautify");
@@ -509,6 +563,10 @@ Result<implicit::Subvolume> beautify(const implicit::Primitive& primitive,
     radii[nearest].push_back(radius[i]);
   }
 
+  std::vector<SurfacePlane> local_planes(planes.size());
+  for (size_t i = 0; i < planes.size(); ++i)
+    local_planes[i] = planeToLocal(planes[i], frame);
+
   // One stream per face from one draw of the caller's generator.
   const Rng base(rng.next());
   implicit::Subvolume result = implicit::Subvolume::fromPrimitive(primitive);
@@ -523,8 +581,9 @@ Result<implicit::Subvolume> beautify(const implicit::Primitive& primitive,
       Result<implicit::CompiledSubvolume> cs = implicit::compileSubvolume(trial);
       return !cs.ok() || cs->faces[f].lipschitz > options.max_lipschitz;
     };
-    result.faces[f] = fitFace(cluster, options, face_rng, out.faces[f], steep);
+    result.faces[f] = fitFace(cluster, options, face_rng, out.faces[f], steep, local_planes);
     out.gathered += cluster.n;
+    out.merged += out.faces[f].merged_plane >= 0 ? 1 : 0;
   }
   if (Status s = implicit::validateSubvolume(result); !s.ok()) {
     // Cannot happen: every kept fit passed the same checks (admissible()).

@@ -25,6 +25,7 @@
 #include "coab/abstraction/blending.h"
 #include "coab/abstraction/fidelity.h"
 #include "coab/abstraction/incremental_field.h"
+#include "coab/abstraction/merging.h"
 #include "coab/abstraction/point_set.h"
 #include "coab/abstraction/symmetry.h"
 #include "coab/diffusion/gpu_solver.h"
@@ -147,6 +148,7 @@ class Builder {
   double first_score_ = 0.0;
   int wins_[kConstructionCount] = {};
   int blended_ = 0;             // elements added with a blend radius > 0
+  int merged_ = 0;              // faces merged onto G's planes
   PointSet reference_;          // fidelity samples of the original
   double best_chamfer_ = -1.0;  // the lowest Chamfer distance of the levels so far; -1: none
   // The fidelity guard's measurement of the geometry of the first `checked_elements_` elements,
@@ -634,6 +636,9 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     }
     return false;
   };
+  // G's flat faces, the planes a new face may be merged onto (merging.h).
+  const std::vector<SurfacePlane> planes =
+      o_.merge ? flatFacePlanes(elements_) : std::vector<SurfacePlane>{};
   int tries = 0;
   // Rejections of this iteration by guard, for the stop reason, and of the level in its report.
   enum Guard { kHidden, kMonotonicity, kExplainedShell, kFidelity };
@@ -661,12 +666,16 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
       return false;
     }
 
-    // Step 7: beautify.
+    // Step 7: beautify, merging faces onto G's planes where the points allow (merging.h).
     Element element;
+    int merged = 0;
     if (o_.beautify_faces) {
-      Result<implicit::Subvolume> s = beautify(prim, m_.positions, radius_, rng_, o_.beautify);
+      BeautifyReport br;
+      Result<implicit::Subvolume> s =
+          beautify(prim, m_.positions, radius_, rng_, o_.beautify, &br, planes);
       if (!s.ok()) return s.error();
       element.subvolume = *s;
+      merged = br.merged;
     } else {
       element.subvolume = implicit::Subvolume::fromPrimitive(prim);
     }
@@ -766,6 +775,8 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     level.construction = std::string(constructionName(candidates[ci].construction));
     level.blend_radius = element.blend_radius;
     if (element.blend_radius > 0.0) ++blended_;
+    level.merged_faces += merged;
+    merged_ += merged;
     ++wins_[static_cast<int>(candidates[ci].construction)];
     return true;
   }
@@ -834,6 +845,7 @@ Result<implicit::Spectrum> Builder::run(SpectrumReport& report, const SpectrumPr
     report.construction_wins[k] = wins_[k];
   report.cpu_fallbacks = fallbacks_;
   report.blended_elements = blended_;
+  report.merged_faces = merged_;
   report.seconds = secondsSince(t0);
   if (spectrum.levels.empty()) {
     return makeError(ErrorCode::kEmpty, "spectrum: no level could be built (" + stop + ")");

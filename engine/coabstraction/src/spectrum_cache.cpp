@@ -107,7 +107,10 @@ std::string spectrumOptionsKey(const abstraction::SpectrumOptions& o) {
   add("min_improvement", fmt(o.beautify.min_improvement));
   add("min_points", std::to_string(o.beautify.min_points));
   add("max_lipschitz", fmt(o.beautify.max_lipschitz));
+  add("merge_tolerance", fmt(o.beautify.merge_tolerance));
+  add("merge_angle", fmt(o.beautify.merge_max_angle_degrees));
   add("beautify", o.beautify_faces ? "1" : "0");
+  add("merge", o.merge ? "1" : "0");
   add("blend", o.blend.enabled ? "1" : "0");
   for (double c : o.blend.ladder)
     add("blend_ladder", fmt(c));

@@ -53,6 +53,13 @@
 // So the kept surface is never worse than the primitive's face: a face whose points no fit
 // matches better keeps the primitive's plane (degree 1, zero coefficients).
 //
+// Surface merging (merging.h): when `planes` (the flat faces of G) is not empty, a planar face
+// with |Psi_f| >= min_points, at least min_points of them within R_i of the surface S the degree
+// loop kept (the set B), then tries each plane within merge_max_angle_degrees of its normal as a
+// degree-1 surface and takes the one of least E over B when E_B(plane) < (1 + merge_tolerance)
+// E_B(S) + 1e-9 |Psi_f|, and the plane is admissible and not too steep (as a fit must be). The
+// face's reported error is then E of the plane over all of Psi_f.
+//
 // Randomness: beautify draws exactly one number from `rng` and derives one independent stream per
 // face from it (Rng::split), used to shuffle the cluster (the order E is summed in) and to draw
 // the subsets. Deterministic for (inputs, rng state): the same bits on every run.
@@ -67,6 +74,7 @@
 
 #include <glm/vec3.hpp>
 
+#include "coab/abstraction/merging.h"
 #include "coab/core/random.h"
 #include "coab/core/result.h"
 #include "coab/implicit/subvolume.h"
@@ -84,6 +92,12 @@ struct BeautifyOptions {
   // global bound L_G, and every distance estimate and ray-marching step divided by it, useless
   // (a chair leg's quartic end face measured L = 170,000). 3 allows slopes up to 70 degrees.
   double max_lipschitz = 3.0;  // in [1, 1e6]
+  // Surface merging (merging.h): a face is merged onto a plane of G whose E over the points the
+  // face's own surface claims is under (1 + this) times that surface's; in [0, 10]. 0.1: the 10%
+  // rule of the degrees.
+  double merge_tolerance = 0.1;
+  // Planes more than this from the face's orientation are not tried; in [0, 45].
+  double merge_max_angle_degrees = 10.0;
 };
 
 // Ok when every option is in its range (above). Errors: kInvalidArgument naming the option.
@@ -94,19 +108,23 @@ struct FaceFit {
   int degree = 1;                // degree of the face's final polynomial
   double error = 0.0;            // E of the face's final surface (error_primitive when !fitted)
   double error_primitive = 0.0;  // E of the primitive's own (unbeautified) face
-  // true: the face holds a fitted polynomial. false: it kept the primitive's plane, because it
-  // had fewer than min_points points (points < min_points) or because no admissible fit had a
-  // lower E than the primitive's face.
+  // true: the face holds a fitted (or merged) polynomial. false: it kept the primitive's plane,
+  // because it had fewer than min_points points (points < min_points) or because no admissible
+  // fit or plane had a lower E than the primitive's face.
   bool fitted = false;
+  int merged_plane = -1;  // index into `planes` of the plane the face was merged onto; -1: none
 };
 
 struct BeautifyReport {
   std::array<FaceFit, implicit::kMaxFaces> faces{};  // faceCount(primitive.type) used
   int gathered = 0;  // points gathered over all faces (the sum of faces[f].points)
+  int merged = 0;    // faces merged onto a plane of G
 };
 
 // The beautified subvolume of `primitive` from the points (normalized frame) and their influence
-// radii R_i (radius[i] belongs to positions[i]). The result passes implicit::validateSubvolume;
+// radii R_i (radius[i] belongs to positions[i]), its planar faces merged onto `planes` (the flat
+// faces of G in the points' frame, merging.h; empty: no merging) where the rule above says so.
+// The result passes implicit::validateSubvolume;
 // faces that were not fitted are at their default (degree 1, zero coefficients), so with no
 // points the result is Subvolume::fromPrimitive(primitive). `report`, when given, is overwritten
 // on success (left as it was on an error).
@@ -116,6 +134,7 @@ Result<implicit::Subvolume> beautify(const implicit::Primitive& primitive,
                                      std::span<const glm::dvec3> positions,
                                      std::span<const double> radius, Rng& rng,
                                      const BeautifyOptions& options = {},
-                                     BeautifyReport* report = nullptr);
+                                     BeautifyReport* report = nullptr,
+                                     std::span<const SurfacePlane> planes = {});
 
 }  // namespace coab::abstraction

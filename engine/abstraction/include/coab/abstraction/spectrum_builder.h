@@ -97,9 +97,12 @@ struct SpectrumOptions {
   BeautifyOptions beautify;
   bool beautify_faces = true;  // false: subvolumes are the basic primitives
   BlendOptions blend;          // blend.enabled = false: every junction sharp
-  bool guards = true;          // every guard of step 8 (and the fidelity guard)
-  bool symmetry = true;        // mirrored pairs in a global symmetry plane
-  int max_guard_tries = 40;    // [1, 1000]; 40 since stop 15 (docs/SPECTRA.md: 20 against 40)
+  // Surface merging (merging.h; tolerance and angle in `beautify`): true merges faces onto G's
+  // flat faces where the points allow. Off by default: measured no better (docs/SPECTRA.md).
+  bool merge = false;
+  bool guards = true;        // every guard of step 8 (and the fidelity guard)
+  bool symmetry = true;      // mirrored pairs in a global symmetry plane
+  int max_guard_tries = 40;  // [1, 1000]; 40 since stop 15 (docs/SPECTRA.md: 20 against 40)
   double visited_fraction = 0.75;
   int max_level_one_subvolumes = 32;
   double matched_fraction_stop = 0.98;
@@ -142,6 +145,7 @@ struct LevelReport {
   int fidelity_rejections = 0;  // of guard_rejections, by the fidelity guard
   std::string construction;     // constructionName of the level's last element
   double blend_radius = 0.0;    // of the level's last element (blending.h); 0 = sharp
+  int merged_faces = 0;         // faces of the level's elements merged onto G's planes (merging.h)
   double seconds = 0.0;
 };
 
@@ -158,6 +162,7 @@ struct SpectrumReport {
   // Winners per construction over all levels, in Construction order.
   int construction_wins[kConstructionCount] = {};
   int blended_elements = 0;  // elements added with a blend radius > 0 (blending.h)
+  int merged_faces = 0;      // faces merged onto a plane of G (merging.h), over all levels
 };
 
 // Progress callback: called after every iteration (level being built, iterations so far within
