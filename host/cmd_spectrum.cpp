@@ -8,7 +8,7 @@
 // (GPU backend: pools the device refused, scored on the CPU), blended_elements, merged_faces,
 // construction_wins and per_level (subvolumes, sign, mirrored, volume, entropy, chamfer,
 // hausdorff95, score, matched_fraction, visited_fraction, candidates, guard_rejections,
-// fidelity_rejections, construction, blend_radius, merged_faces, seconds).
+// fidelity_rejections, cycle_rejections, construction, blend_radius, merged_faces, seconds).
 // Exit codes: 0 ok; 1 the mesh cannot be read or no level could be built, or an output cannot be
 // written; 2 usage (an option out of range, --backend gpu without a usable device).
 #include <cmath>
@@ -56,6 +56,7 @@ nlohmann::json levelJson(const abstraction::LevelReport& l) {
           {"candidates", l.candidates},
           {"guard_rejections", l.guard_rejections},
           {"fidelity_rejections", l.fidelity_rejections},
+          {"cycle_rejections", l.cycle_rejections},
           {"construction", l.construction},
           {"blend_radius", num(l.blend_radius)},
           {"merged_faces", l.merged_faces},

@@ -127,7 +127,7 @@ coab_add_test(coab_abstraction_tests LABEL cpu
   LIBS coab_abstraction coab_implicit coab_mesh)
 # The spectrum on real meshes of the data cache (scripts/fetch_data.sh, tests/dev_data.h).
 coab_add_test(coab_spectrum_data_tests LABEL slow
-  SOURCES abstraction/test_wheel_on_a_car.cpp
+  SOURCES abstraction/test_cycle_guard.cpp abstraction/test_wheel_on_a_car.cpp
   LIBS coab_abstraction coab_implicit coab_mesh)
 # The sample collections at the source root (scenes/default: the four chairs the symmetry tests
 # measure).

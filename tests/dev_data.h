@@ -30,3 +30,14 @@ inline bool devDataRequired() {
 }
 
 }  // namespace coab::testing
+
+// In a GoogleTest body: skips the test unless `path` is a file of the cache, or fails it when
+// COAB_REQUIRE_DATA=1.
+#define COAB_SKIP_UNLESS_DEV_FILE(path)                                                 \
+  do {                                                                                  \
+    if (!std::filesystem::is_regular_file(path)) {                                      \
+      if (::coab::testing::devDataRequired())                                           \
+        FAIL() << (path) << " is missing: run scripts/fetch_data.sh";                   \
+      GTEST_SKIP() << (path) << " is not in the data cache: run scripts/fetch_data.sh"; \
+    }                                                                                   \
+  } while (0)

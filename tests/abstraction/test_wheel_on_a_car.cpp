@@ -39,10 +39,7 @@ namespace {
 
 TEST(WheelOnACar, TheAlphaSumNotTheCoverageKeepsTheWheelFromWinning) {
   const std::filesystem::path path = testing::devDataDir() / "cars" / "scopia_van.obj";
-  if (!std::filesystem::is_regular_file(path)) {
-    if (testing::devDataRequired()) FAIL() << path << " is missing: run scripts/fetch_data.sh";
-    GTEST_SKIP() << path << " is not in the data cache: run scripts/fetch_data.sh";
-  }
+  COAB_SKIP_UNLESS_DEV_FILE(path);
   Result<mesh::LoadedMesh> m = mesh::loadMesh(path);
   ASSERT_TRUE(m.ok()) << m.error().message;
   SpectrumOptions o;

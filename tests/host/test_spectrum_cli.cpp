@@ -51,6 +51,7 @@ TEST(SpectrumCli, JsonContractAndOutputs) {
     EXPECT_GE(l["hausdorff95"].get<double>(), 0.0);
     EXPECT_GE(l["blend_radius"].get<double>(), 0.0);  // 0: every junction of the level sharp
     EXPECT_EQ(l["merged_faces"].get<int>(), 0);       // merging is off by default
+    EXPECT_LE(l["cycle_rejections"].get<int>(), l["guard_rejections"].get<int>());
   }
   EXPECT_GE(j["blended_elements"].get<int>(), 0);
   EXPECT_EQ(j["merged_faces"].get<int>(), 0);

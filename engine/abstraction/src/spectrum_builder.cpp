@@ -118,7 +118,10 @@ class Builder {
                std::vector<FieldSample>& point_new) const;
   // Step 9 for an accepted element whose folded values are cell_new and point_new.
   void apply(const Element& element, const FoldElement& fold, std::vector<FieldSample>&& cell_new,
-             std::vector<FieldSample>&& point_new);
+             std::vector<FieldSample>&& point_new, bool undo);
+  // Whether G with the element (its cell values `cell_new`) changes back more than
+  // cycle_undo_fraction of the cells the last element changed (SpectrumOptions).
+  bool undoesLast(const std::vector<FieldSample>& cell_new) const;
 
   const mesh::TriangleMesh& mesh_;
   SpectrumOptions o_;
@@ -136,6 +139,10 @@ class Builder {
   diffusion::GridSpec grid_;
   std::vector<glm::dvec3> centers_;
   std::vector<FieldSample> cell_f_;
+  // The cycle guard: which cells were inside G before the last element, and whether that element
+  // undid the one before it.
+  std::vector<std::uint8_t> inside_before_last_;
+  bool last_was_undo_ = false;
   std::vector<std::uint8_t> covered_;  // cell centres within match_radius * R_i of a point
   std::unique_ptr<diffusion::DiffusionSolver> solver_;
   std::unique_ptr<CandidateScorer> scorer_;
@@ -465,10 +472,26 @@ Status Builder::measureLevel(LevelReport& level) {
   return Status::Ok();
 }
 
+// The cycle guard's measure (spectrum_builder.h, step 8): the cells whose inside / outside state
+// the last element changed, and of those the ones G with the new element has back as before it.
+bool Builder::undoesLast(const std::vector<FieldSample>& cell_new) const {
+  if (inside_before_last_.empty() || o_.cycle_undo_fraction >= 1.0) return false;
+  std::size_t last_changed = 0, restored = 0;
+  for (std::size_t c = 0; c < cell_new.size(); ++c) {
+    const std::uint8_t before = inside_before_last_[c];
+    if ((cell_f_[c].f < 0.0 ? 1 : 0) == before) continue;
+    ++last_changed;
+    restored += (cell_new[c].f < 0.0 ? 1 : 0) == before ? 1 : 0;
+  }
+  return last_changed > 0 &&
+         static_cast<double>(restored) > o_.cycle_undo_fraction * static_cast<double>(last_changed);
+}
+
 // Step 9: apply, claim and visit. A point takes the new subvolume as parent only when that
 // shrinks its sphere: a parent is never larger than the one it replaces.
 void Builder::apply(const Element& element, const FoldElement& fold,
-                    std::vector<FieldSample>&& cell_new, std::vector<FieldSample>&& point_new) {
+                    std::vector<FieldSample>&& cell_new, std::vector<FieldSample>&& point_new,
+                    bool undo) {
   const double parent_radius = o_.gamma * boxDiagonal(element.subvolume.primitive);
   for (std::size_t i = 0; i < m_.size(); ++i) {
     double d;
@@ -477,6 +500,10 @@ void Builder::apply(const Element& element, const FoldElement& fold,
     if (d <= radius_[i] || in) visited_[i] = 1;
     if (d <= radius_[i]) radius_[i] = std::min(radius_[i], parent_radius);
   }
+  inside_before_last_.resize(cell_f_.size());
+  for (std::size_t c = 0; c < cell_f_.size(); ++c)
+    inside_before_last_[c] = cell_f_[c].f < 0.0 ? 1 : 0;
+  last_was_undo_ = undo;
   cell_f_ = std::move(cell_new);
   point_f_ = std::move(point_new);
   elements_.push_back(element);
@@ -515,7 +542,8 @@ Result<LevelState> Builder::replay(const implicit::Spectrum& spectrum, int level
       if (!fold.ok()) return fold.error();
       std::vector<FieldSample> cell_new, point_new;
       foldAll(*fold, cell_new, point_new);
-      apply(element, *fold, std::move(cell_new), std::move(point_new));
+      // The cycle flag only steers later guards, which a replay does not run.
+      apply(element, *fold, std::move(cell_new), std::move(point_new), false);
     }
   }
   LevelState state;
@@ -641,12 +669,13 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
       o_.merge ? flatFacePlanes(elements_) : std::vector<SurfacePlane>{};
   int tries = 0;
   // Rejections of this iteration by guard, for the stop reason, and of the level in its report.
-  enum Guard { kHidden, kMonotonicity, kExplainedShell, kFidelity };
-  int rejected_by[4] = {};
+  enum Guard { kHidden, kMonotonicity, kExplainedShell, kCycle, kFidelity };
+  int rejected_by[5] = {};
   auto reject = [&](Guard guard) {
     ++rejected_by[guard];
     ++level.guard_rejections;
     if (guard == kFidelity) ++level.fidelity_rejections;
+    if (guard == kCycle) ++level.cycle_rejections;
   };
   for (std::size_t rank = 0; rank < order.size() && tries < o_.max_guard_tries; ++rank) {
     while (rank >= exact_prefix) {  // past the exactly ordered ranks: 8 times as many
@@ -722,6 +751,7 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     std::vector<FieldSample> cell_new, point_new;
     foldAll(*fold, cell_new, point_new);
 
+    bool undo = false;  // changes back what the last element changed (the cycle guard)
     if (o_.guards && !elements_.empty()) {
       const std::vector<std::uint8_t> shell_after = exteriorSurface(cell_new);
       std::size_t changed = 0;
@@ -749,6 +779,11 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
           continue;  // the exterior surface it creates is mostly where the model is not
         }
       }
+      undo = undoesLast(cell_new);
+      if (undo && last_was_undo_) {
+        reject(kCycle);
+        continue;  // the last element undid the one before it, and this one would redo it
+      }
       if (o_.max_fidelity_loss > 0.0 && best_chamfer_ > 0.0) {
         std::vector<Element> with = elements_;
         with.push_back(element);
@@ -763,7 +798,7 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
       }
     }
 
-    apply(element, *fold, std::move(cell_new), std::move(point_new));
+    apply(element, *fold, std::move(cell_new), std::move(point_new), undo);
     if (first_score_ <= 0.0) first_score_ = scores[ci].score;
 
     level.subvolumes += 1;
@@ -783,7 +818,8 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
   stop = "no candidate passed the guards (" + std::to_string(tries) + " tried: hidden " +
          std::to_string(rejected_by[kHidden]) + ", monotonicity " +
          std::to_string(rejected_by[kMonotonicity]) + ", explained shell " +
-         std::to_string(rejected_by[kExplainedShell]) + ", fidelity " +
+         std::to_string(rejected_by[kExplainedShell]) + ", cycle " +
+         std::to_string(rejected_by[kCycle]) + ", fidelity " +
          std::to_string(rejected_by[kFidelity]) + ")";
   return false;
 }
@@ -891,6 +927,9 @@ Status validateSpectrumOptions(const SpectrumOptions& o) {
   if (!(o.min_volume >= 0.0 && o.min_volume < 1.0)) return bad("minimum volume must be in [0, 1)");
   if (o.max_levels < 1 || o.max_levels > static_cast<int>(implicit::kMaxLevels)) {
     return bad("maximum levels must be in [1, 4096]");
+  }
+  if (!(o.cycle_undo_fraction > 0.0 && o.cycle_undo_fraction <= 1.0)) {
+    return bad("cycle undo fraction must be in (0, 1]");
   }
   if (!(o.min_new_shell_matched >= 0.0 && o.min_new_shell_matched <= 1.0)) {
     return bad("minimum matched fraction of the new shell must be in [0, 1]");

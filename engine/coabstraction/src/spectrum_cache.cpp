@@ -129,6 +129,7 @@ std::string spectrumOptionsKey(const abstraction::SpectrumOptions& o) {
   add("max_levels", std::to_string(o.max_levels));
   add("hidden", fmt(o.hidden_fraction));
   add("new_shell", fmt(o.min_new_shell_matched));
+  add("cycle_undo", fmt(o.cycle_undo_fraction));
   add("fidelity_samples", std::to_string(o.fidelity_samples));
   add("fidelity_resolution", std::to_string(o.fidelity_resolution));
   add("backend", o.backend == abstraction::Backend::kGpu ? "gpu" : "cpu");

@@ -27,13 +27,17 @@
 //     outer-shell guard (the subvolume must change at least 1 in 1,000 of G's exterior surface
 //     cells, the exterior found by flood fill from the grid border) and the monotonicity guard
 //     (it must not lower the matched fraction of M, a point being matched when |F_G(x_i)| / |grad|
-//     <= m R_i), and two not in DESIGN.md: the explained-shell guard: of the exterior surface
+//     <= m R_i), and three not in DESIGN.md: the explained-shell guard: of the exterior surface
 //     cells the subvolume creates (exterior surface after, not before), at least
 //     `min_new_shell_matched` must be matched (a centre within m R_i of a point, as in step 2).
 //     Without it a block under a chair's seat, whose faces pass through the four legs and the
-//     rails, beat every single leg, and its empty sides stayed for the rest of the spectrum; and,
-//     after level 1, the fidelity guard: the geometry with the subvolume, measured as the level
-//     report measures it (fidelity.h), must have a Chamfer distance at most (1 +
+//     rails, beat every single leg, and its empty sides stayed for the rest of the spectrum; the
+//     cycle guard: an element that changes back more than `cycle_undo_fraction` of the grid cells
+//     (inside or outside G, at the cell centres) that the last element changed is an undo, and an
+//     undo right after an undo is discarded, so a level may correct the one before it but a box
+//     is not cut away and filled in again level after level (bs0_yogurtBottle, bsby_plaidChair);
+//     and, after level 1, the fidelity guard: the geometry with the subvolume, measured as the
+//     level report measures it (fidelity.h), must have a Chamfer distance at most (1 +
 //     `max_fidelity_loss`) times the lowest of the levels so far. Without it a negative box inside
 //     a chair's seat hollowed the seat to a skin thinner than a cell: every seat point stayed
 //     near the skin, so the monotonicity guard passed, while the seat vanished from the
@@ -120,6 +124,10 @@ struct SpectrumOptions {
   // Explained-shell guard (a measured departure, docs/SPECTRA.md): at least this fraction of the
   // exterior surface cells a subvolume creates must be matched; 0 disables it.
   double min_new_shell_matched = 0.5;
+  // Cycle guard (a measured departure, docs/SPECTRA.md): an element that changes back more than
+  // this fraction of the grid cells (inside / outside G) the last element changed undoes it; an
+  // undo right after an undo (a cut-and-fill cycle) is discarded. In (0, 1]; 1 disables it.
+  double cycle_undo_fraction = 0.8;
   int fidelity_samples = 10000;  // samples per surface for Chamfer / Hausdorff; 0 = skip
   int fidelity_resolution = 96;  // tessellation of each level for fidelity
   Backend backend = Backend::kCpu;
@@ -143,6 +151,7 @@ struct LevelReport {
   int candidates = 0;  // candidates scored for the level's last element
   int guard_rejections = 0;
   int fidelity_rejections = 0;  // of guard_rejections, by the fidelity guard
+  int cycle_rejections = 0;     // of guard_rejections, by the cycle guard
   std::string construction;     // constructionName of the level's last element
   double blend_radius = 0.0;    // of the level's last element (blending.h); 0 = sharp
   int merged_faces = 0;         // faces of the level's elements merged onto G's planes (merging.h)
