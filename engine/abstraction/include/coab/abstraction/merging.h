@@ -17,12 +17,12 @@
 // there were two) is kept unless the face's own fit is better by more than 10% on the points it
 // claims. The plane must pass the same admissibility and steepness checks as a fit. B leaves out
 // the points of Psi_f far from S (inside the primitive, or on other parts of the model): each
-// adds about 1 to E whatever the surface, so over all of Psi_f 10% of E allowed a plane well off
-// the points (measured: 61 faces merged in one chair's 16 levels, and the finest level worse on
-// 15 of 44 models). A step the model really has keeps its faces apart, since the points S claims
-// lie off the other plane by more than the fit's scatter; a face fitted a little off the plane of
-// a surface it continues, because its points also hold those of a neighbouring surface, is
-// snapped onto that plane and the sliver between them disappears.
+// adds about 1 to E whatever the surface, so over all of Psi_f 10% of E let through a plane well
+// off the face's own points (tests/abstraction/test_merging.cpp: 50 points 2 R inside let a plane
+// 0.04 R off all 80 of the face's points pass). A step the model really has keeps its faces apart,
+// since the points S claims lie off the other plane by more than the fit's scatter; a face fitted
+// a little off the plane of a surface it continues, because its points also hold those of a
+// neighbouring surface, is snapped onto that plane and the sliver between them disappears.
 #pragma once
 
 #include <optional>
