@@ -460,6 +460,7 @@ FacePolynomial fitFace(const Cluster& c, const BeautifyOptions& options, Rng& rn
   if (static_cast<int>(band.size()) < options.min_points) return current;
   const double min_cos = std::cos(options.merge_max_angle_degrees * (std::numbers::pi / 180.0));
   double best = (1.0 + options.merge_tolerance) * band_error + floor;
+  int merged = -1;
   for (std::size_t p = 0; p < planes.size(); ++p) {
     const std::optional<FacePolynomial> poly = planeOnFace(c.frame, planes[p], min_cos);
     if (!poly) continue;
@@ -469,10 +470,13 @@ FacePolynomial fitFace(const Cluster& c, const BeautifyOptions& options, Rng& rn
     if (!(e < best) || !admissible(c, *poly) || steep(*poly)) continue;
     best = e;
     current = *poly;
+    merged = static_cast<int>(p);
+  }
+  if (merged >= 0) {
     fit.fitted = true;
     fit.degree = 1;
     fit.error = exponentialError(c, current.coefficients.data(), 3, kInf);
-    fit.merged_plane = static_cast<int>(p);
+    fit.merged_plane = merged;
   }
   return current;
 }

@@ -155,7 +155,6 @@ class Builder {
   double first_score_ = 0.0;
   int wins_[kConstructionCount] = {};
   int blended_ = 0;             // elements added with a blend radius > 0
-  int merged_ = 0;              // faces merged onto G's planes
   PointSet reference_;          // fidelity samples of the original
   double best_chamfer_ = -1.0;  // the lowest Chamfer distance of the levels so far; -1: none
   // The fidelity guard's measurement of the geometry of the first `checked_elements_` elements,
@@ -811,7 +810,6 @@ Result<bool> Builder::iterate(bool level_one, LevelReport& level, std::string& s
     level.blend_radius = element.blend_radius;
     if (element.blend_radius > 0.0) ++blended_;
     level.merged_faces += merged;
-    merged_ += merged;
     ++wins_[static_cast<int>(candidates[ci].construction)];
     return true;
   }
@@ -881,7 +879,9 @@ Result<implicit::Spectrum> Builder::run(SpectrumReport& report, const SpectrumPr
     report.construction_wins[k] = wins_[k];
   report.cpu_fallbacks = fallbacks_;
   report.blended_elements = blended_;
-  report.merged_faces = merged_;
+  report.merged_faces = 0;
+  for (const LevelReport& l : report.levels)
+    report.merged_faces += l.merged_faces;
   report.seconds = secondsSince(t0);
   if (spectrum.levels.empty()) {
     return makeError(ErrorCode::kEmpty, "spectrum: no level could be built (" + stop + ")");
