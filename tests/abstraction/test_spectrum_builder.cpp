@@ -233,6 +233,13 @@ TEST(SpectrumBuilder, OptionsAreValidated) {
   o.beautify.merge_tolerance = -1.0;
   EXPECT_FALSE(validateSpectrumOptions(o).ok());
   o = SpectrumOptions{};
+  o.cycle_undo_fraction = 0.0;  // (0, 1]: 1 disables the cycle guard
+  EXPECT_FALSE(validateSpectrumOptions(o).ok());
+  o.cycle_undo_fraction = 1.5;
+  EXPECT_FALSE(validateSpectrumOptions(o).ok());
+  o.cycle_undo_fraction = 1.0;
+  EXPECT_TRUE(validateSpectrumOptions(o).ok());
+  o = SpectrumOptions{};
   o.backend = Backend::kGpu;  // without a context
   mesh::RawMesh raw;
   addBox(raw, {0, 0, 0}, {1, 1, 1});
