@@ -22,6 +22,8 @@ void addSpectrumFlags(CLI::App* cmd, SpectrumFlags& flags) {
                   "Exponent k of the area term (default 3; paper 1)");
   cmd->add_option("--matched-stop", flags.matched_stop,
                   "Stop when this fraction of the points is matched (default 0.98)");
+  cmd->add_option("--matched-stop-level", flags.matched_stop_level,
+                  "The matched stop applies from this level on (default 5; 1: from level 1)");
   cmd->add_option(
       "--match-radius", flags.match_radius,
       "Matched within this fraction of the influence radius R_i (default 0.5; paper 1)");
@@ -53,6 +55,7 @@ int spectrumOptionsFromFlags(const SpectrumFlags& flags, const char* command,
   options.scoring.area_exponent = flags.area_exponent;
   options.guards = !flags.no_guards;
   if (flags.matched_stop >= 0.0) options.matched_fraction_stop = flags.matched_stop;
+  if (flags.matched_stop_level != -1) options.matched_stop_min_level = flags.matched_stop_level;
   if (flags.match_radius >= 0.0) options.match_radius = flags.match_radius;
   if (flags.max_fidelity_loss >= 0.0) options.max_fidelity_loss = flags.max_fidelity_loss;
   if (flags.guard_tries != -1) options.max_guard_tries = flags.guard_tries;

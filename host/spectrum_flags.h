@@ -26,6 +26,7 @@ struct SpectrumFlags {
   double area_exponent = 3.0;
   bool no_guards = false;
   double matched_stop = -1.0;
+  int matched_stop_level = -1;
   double match_radius = -1.0;
   double max_fidelity_loss = -1.0;
   int guard_tries = -1;  // -1: the builder's default

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -36,12 +37,14 @@ TEST(SpectrumBuilder, ABoxIsItsOwnMostAbstractForm) {
   // own mirror image in the model's symmetry planes, so it is not paired. So level 1 is that one
   // box, beautification moves its faces onto the points, its Chamfer distance is within the
   // marching-cubes error (cells of 1/48 of the grid's longest side; 1.5% of the diagonal bounds
-  // it), and the spectrum stops on the matched-fraction rule.
+  // it), and with the design's rule (the matched stop from level 1) the spectrum stops on it.
   mesh::RawMesh raw;
   addBox(raw, {0, 0, 0}, {2.0f, 1.0f, 0.6f});
   const mesh::TriangleMesh m = meshOf(std::move(raw));
+  SpectrumOptions o = smallOptions();
+  o.matched_stop_min_level = 1;
   SpectrumReport report;
-  Result<implicit::Spectrum> s = buildSpectrum(m, smallOptions(), &report);
+  Result<implicit::Spectrum> s = buildSpectrum(m, o, &report);
   ASSERT_TRUE(s.ok()) << s.error().message;
   ASSERT_GE(s->levelCount(), 1);
   EXPECT_EQ(s->levels[0].elements.size(), 1u);
@@ -51,11 +54,40 @@ TEST(SpectrumBuilder, ABoxIsItsOwnMostAbstractForm) {
   EXPECT_FALSE(s->levels[0].elements[0].mirrored);
   EXPECT_GE(report.levels[0].matched_fraction, 0.98);
   EXPECT_EQ(s->levelCount(), 1) << report.stop_reason;
+  EXPECT_EQ(report.stop_reason.rfind("matched fraction reached", 0), 0u) << report.stop_reason;
   // Level 1's entropy is -log V with V the box's normalized volume (about 1).
   EXPECT_NEAR(report.levels[0].entropy, -std::log(report.levels[0].volume), 1e-12);
   EXPECT_GT(report.levels[0].volume, 0.9);
   // The transform maps the frame back to the model: the box diagonal is the model's.
   EXPECT_NEAR(s->transform.scale, std::sqrt(4.0 + 1.0 + 0.36), 1e-6);
+}
+
+TEST(SpectrumBuilder, TheMatchedStopWaitsForItsMinimumLevel) {
+  // The same box with the default matched_stop_min_level (5): level 1 is matched as above, but the
+  // matched rule may not end the spectrum before level 5, so it ends on another rule (or goes on).
+  // Whatever else the levels do, no spectrum shorter than 5 levels may give the matched reason,
+  // and one that ends at level L >= 5 on it must have been matched at L.
+  mesh::RawMesh raw;
+  addBox(raw, {0, 0, 0}, {2.0f, 1.0f, 0.6f});
+  const mesh::TriangleMesh m = meshOf(std::move(raw));
+  const SpectrumOptions o = smallOptions();
+  ASSERT_EQ(o.matched_stop_min_level, 5);
+  SpectrumReport report;
+  Result<implicit::Spectrum> s = buildSpectrum(m, o, &report);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  ASSERT_FALSE(report.levels.empty());
+  EXPECT_GE(report.levels[0].matched_fraction, 0.98);
+  const bool matched_stop = report.stop_reason.rfind("matched fraction reached", 0) == 0;
+  if (s->levelCount() < 5) {
+    EXPECT_FALSE(matched_stop) << s->levelCount() << " levels: " << report.stop_reason;
+  } else if (matched_stop) {
+    EXPECT_GE(report.levels.back().matched_fraction, o.matched_fraction_stop);
+  }
+  // Here the box ends by itself at level 1: the next candidates, drawn on its faces, stay within
+  // it, so the outer-shell guard finds each hidden (measured: 40 of 40 tries).
+  EXPECT_EQ(s->levelCount(), 1);
+  EXPECT_NE(report.stop_reason.find("no candidate passed the guards"), std::string::npos)
+      << report.stop_reason;
 }
 
 TEST(SpectrumBuilder, AnLShapeNeedsMoreThanOneSubvolume) {
@@ -238,6 +270,11 @@ TEST(SpectrumBuilder, OptionsAreValidated) {
   o.cycle_undo_fraction = 1.5;
   EXPECT_FALSE(validateSpectrumOptions(o).ok());
   o.cycle_undo_fraction = 1.0;
+  EXPECT_TRUE(validateSpectrumOptions(o).ok());
+  o = SpectrumOptions{};
+  o.matched_stop_min_level = 0;  // [1, 4096]: 1 is the design's rule
+  EXPECT_FALSE(validateSpectrumOptions(o).ok());
+  o.matched_stop_min_level = 1;
   EXPECT_TRUE(validateSpectrumOptions(o).ok());
   o = SpectrumOptions{};
   o.backend = Backend::kGpu;  // without a context

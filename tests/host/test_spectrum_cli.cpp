@@ -85,6 +85,32 @@ TEST(SpectrumCli, MergeFlagTurnsMergingOn) {
   EXPECT_EQ(same, sum == 0);
 }
 
+TEST(SpectrumCli, MatchedStopLevelFlag) {
+  // --matched-stop-level N: the matched stop may end the spectrum only from level N on. The
+  // pyramid's level 1 is more than 80% matched (0.86 with these options, and level 2 is 0.82), so
+  // with --matched-stop 0.8 the design's rule (N = 1) ends it after level 1, and N = 3 ends it
+  // after level 3: the first level from 3 on that is 80% matched, whatever the fractions between.
+  const fs::path dir = tempDir("matched_stop_level");
+  for (int n : {1, 3}) {
+    const auto run =
+        runCli("spectrum '" + kPyramid + "' -o '" + (dir / "s.coab").string() +
+                   "' --json --matched-stop 0.8 --matched-stop-level " + std::to_string(n) + kFast,
+               false);
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+    const nlohmann::json j = nlohmann::json::parse(run.lastLine());
+    const std::string reason = j["stop_reason"].get<std::string>();
+    EXPECT_EQ(reason.rfind("matched fraction reached", 0), 0u) << reason;
+    ASSERT_EQ(j["levels"].get<int>(), n) << reason;
+    EXPECT_GE(j["per_level"][n - 1]["matched_fraction"].get<double>(), 0.8);
+  }
+  // Level 0 is out of range: a usage error.
+  EXPECT_EQ(runCli("spectrum '" + kPyramid + "' -o '" + (dir / "x.coab").string() +
+                   "' --matched-stop-level 0" + kFast)
+                .exit_code,
+            2);
+  EXPECT_FALSE(fs::exists(dir / "x.coab"));
+}
+
 TEST(SpectrumCli, SameSeedSameBytes) {
   // The CPU path is deterministic: one seeded generator per model (DESIGN.md section 5).
   const fs::path dir = tempDir("determinism");

@@ -499,9 +499,11 @@ void Builder::apply(const Element& element, const FoldElement& fold,
     if (d <= radius_[i] || in) visited_[i] = 1;
     if (d <= radius_[i]) radius_[i] = std::min(radius_[i], parent_radius);
   }
-  inside_before_last_.resize(cell_f_.size());
-  for (std::size_t c = 0; c < cell_f_.size(); ++c)
-    inside_before_last_[c] = cell_f_[c].f < 0.0 ? 1 : 0;
+  if (o_.guards && o_.cycle_undo_fraction < 1.0) {  // the cycle guard's memory of G before
+    inside_before_last_.resize(cell_f_.size());
+    for (std::size_t c = 0; c < cell_f_.size(); ++c)
+      inside_before_last_[c] = cell_f_[c].f < 0.0 ? 1 : 0;
+  }
   last_was_undo_ = undo;
   cell_f_ = std::move(cell_new);
   point_f_ = std::move(point_new);
@@ -868,7 +870,8 @@ Result<implicit::Spectrum> Builder::run(SpectrumReport& report, const SpectrumPr
     lr.seconds = secondsSince(tl);
     report.levels.push_back(lr);
     if (progress) progress(level, -1, report);
-    if (go_on && lr.matched_fraction >= o_.matched_fraction_stop) {
+    if (go_on && level >= o_.matched_stop_min_level &&
+        lr.matched_fraction >= o_.matched_fraction_stop) {
       stop = "matched fraction reached " + std::to_string(o_.matched_fraction_stop);
       go_on = false;
     }
@@ -914,6 +917,9 @@ Status validateSpectrumOptions(const SpectrumOptions& o) {
   }
   if (!(o.matched_fraction_stop > 0.0 && o.matched_fraction_stop <= 1.0)) {
     return bad("matched fraction stop must be in (0, 1]");
+  }
+  if (o.matched_stop_min_level < 1 || o.matched_stop_min_level > 4096) {
+    return bad("matched stop minimum level must be in [1, 4096]");
   }
   if (!(o.match_radius > 0.0 && o.match_radius <= 1.0)) {
     return bad("match radius must be in (0, 1]");

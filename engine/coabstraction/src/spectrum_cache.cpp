@@ -122,6 +122,7 @@ std::string spectrumOptionsKey(const abstraction::SpectrumOptions& o) {
   add("visited", fmt(o.visited_fraction));
   add("level_one_max", std::to_string(o.max_level_one_subvolumes));
   add("matched_stop", fmt(o.matched_fraction_stop));
+  add("matched_stop_min_level", std::to_string(o.matched_stop_min_level));
   add("match_radius", fmt(o.match_radius));
   add("max_fidelity_loss", fmt(o.max_fidelity_loss));
   add("min_relative_score", fmt(o.min_relative_score));

@@ -50,10 +50,10 @@
 //     every point within R_i of its surface or inside it is visited.
 // Level 1 repeats iterations until `visited_fraction` of M (by weight) is visited; every later
 // level is one iteration. Stopping rules, in the order tested: the matched fraction reaches
-// `matched_fraction_stop`; sum A_i T_i = 0; no candidate; the best score under
-// `min_relative_score` of level 1's first; a subvolume's normalized volume under `min_volume`; no
-// candidate passing the guards (the reason counts the tries each guard rejected); `max_levels`
-// levels.
+// `matched_fraction_stop` (from level `matched_stop_min_level` on); sum A_i T_i = 0; no candidate;
+// the best score under `min_relative_score` of level 1's first; a subvolume's normalized volume
+// under `min_volume`; no candidate passing the guards (the reason counts the tries each guard
+// rejected); `max_levels` levels.
 //
 // Normalized volume (eq. 6): the beautified subvolume's volume (the fraction of a 24^3 midpoint
 // lattice over its clip box where F_s < 0, times the box's volume) over the model's box volume
@@ -110,6 +110,9 @@ struct SpectrumOptions {
   double visited_fraction = 0.75;
   int max_level_one_subvolumes = 32;
   double matched_fraction_stop = 0.98;
+  // The matched stop applies from this level on: 5 by default, a measured departure
+  // (docs/SPECTRA.md); 1 is the design's rule. [1, 4096]; above max_levels it never applies.
+  int matched_stop_min_level = 5;
   // Matched means within match_radius * R_i (cells of step 2, the matched fraction of the guard
   // and the stop); (0, 1]. 0.5 by default, a measured departure (docs/SPECTRA.md); paper: 1.
   double match_radius = 0.5;
