@@ -235,6 +235,14 @@ Cluster makeCluster(const implicit::Primitive& primitive, int face,
   return c;
 }
 
+// d / R of a point at offset `target` along the face normal from the surface height h, the
+// height clamped to the clip range [lo, hi], the result at most kSaturation (eq. 4's d / R_v).
+inline double scaledDistance(double h, double lo, double hi, double target, double inv_r) {
+  const double surface = h < lo ? lo : (h > hi ? hi : h);
+  const double x = std::abs(target - surface) * inv_r;
+  return x < kSaturation ? x : kSaturation;
+}
+
 // E (eq. 4) of the surface base + P, P with coefficients coef[0..k), over the cluster, summed in
 // cluster order. Returns +inf as soon as the partial sum reaches `limit` after a block of kBlock
 // points (terms are >= 0, so the sum only grows and such a surface cannot have E < limit); a
@@ -259,12 +267,8 @@ double exponentialError(const Cluster& c, const double* coef, int k, double limi
     const double* inv_r = c.inv_r.data() + i0;
     // d / R, then the terms, in separate loops (both vectorize; with the clamp in the second, the
     // compiler would branch around a constant-folded exp).
-    for (int j = 0; j < m; ++j) {
-      const double h = height[j];
-      const double surface = h < lo ? lo : (h > hi ? hi : h);
-      const double x = std::abs(target[j] - surface) * inv_r[j];
-      height[j] = x < kSaturation ? x : kSaturation;
-    }
+    for (int j = 0; j < m; ++j)
+      height[j] = scaledDistance(height[j], lo, hi, target[j], inv_r[j]);
     for (int j = 0; j < m; ++j)
       height[j] = 1.0 - expNegative(height[j]);
     for (int j = 0; j < m; ++j)
@@ -274,14 +278,13 @@ double exponentialError(const Cluster& c, const double* coef, int k, double limi
   return sum;
 }
 
-// d / R_i of cluster point i from the surface base + P (P with coefficients coef[0..k)), the
-// height clamped as in exponentialError, and the result at most kSaturation.
+// d / R_i of cluster point i from the surface base + P (P with coefficients coef[0..k)), as
+// exponentialError computes it, for one point.
 double scaledOffset(const Cluster& c, const double* coef, int k, int i) {
   double h = c.base[i];
   for (int q = 0; q < k; ++q)
     h += coef[q] * c.basis[static_cast<size_t>(q) * c.n + i];
-  const double surface = h < c.lo ? c.lo : (h > c.hi ? c.hi : h);
-  return std::min(std::abs(c.target[i] - surface) * c.inv_r[i], kSaturation);
+  return scaledDistance(h, c.lo, c.hi, c.target[i], c.inv_r[i]);
 }
 
 // Least squares min |A x - b| by Householder QR. `a` is m x k, column-major (a[j * m + i]), and is
@@ -449,6 +452,7 @@ FacePolynomial fitFace(const Cluster& c, const BeautifyOptions& options, Rng& rn
   // Surface merging (merging.h): over the points S claims (d_S <= R_i), the plane of G of least E
   // under the bar, the first on ties.
   const int k = implicit::coefficientCount(c.kind, current.degree);
+  const int k_plane = implicit::coefficientCount(c.kind, 1);
   std::vector<int> band;
   double band_error = 0.0;
   for (int i = 0; i < c.n; ++i) {
@@ -466,7 +470,7 @@ FacePolynomial fitFace(const Cluster& c, const BeautifyOptions& options, Rng& rn
     if (!poly) continue;
     double e = 0.0;
     for (std::size_t j = 0; j < band.size() && e < best; ++j)
-      e += 1.0 - expNegative(scaledOffset(c, poly->coefficients.data(), 3, band[j]));
+      e += 1.0 - expNegative(scaledOffset(c, poly->coefficients.data(), k_plane, band[j]));
     if (!(e < best) || !admissible(c, *poly) || steep(*poly)) continue;
     best = e;
     current = *poly;
@@ -475,7 +479,7 @@ FacePolynomial fitFace(const Cluster& c, const BeautifyOptions& options, Rng& rn
   if (merged >= 0) {
     fit.fitted = true;
     fit.degree = 1;
-    fit.error = exponentialError(c, current.coefficients.data(), 3, kInf);
+    fit.error = exponentialError(c, current.coefficients.data(), k_plane, kInf);
     fit.merged_plane = merged;
   }
   return current;

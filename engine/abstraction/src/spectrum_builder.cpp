@@ -918,7 +918,8 @@ Status validateSpectrumOptions(const SpectrumOptions& o) {
   if (!(o.matched_fraction_stop > 0.0 && o.matched_fraction_stop <= 1.0)) {
     return bad("matched fraction stop must be in (0, 1]");
   }
-  if (o.matched_stop_min_level < 1 || o.matched_stop_min_level > 4096) {
+  if (o.matched_stop_min_level < 1 ||
+      o.matched_stop_min_level > static_cast<int>(implicit::kMaxLevels)) {
     return bad("matched stop minimum level must be in [1, 4096]");
   }
   if (!(o.match_radius > 0.0 && o.match_radius <= 1.0)) {
