@@ -39,8 +39,8 @@ struct SpectrumFlags {
 };
 
 // Registers --seed, --pool, --gamma, --grid, --points, --area-exponent, --matched-stop,
-// --match-radius, --max-fidelity-loss, --guard-tries, --no-guards, --no-beautify, --no-blend,
-// --merge, --no-symmetry, --backend and --threads on `cmd`.
+// --matched-stop-level, --match-radius, --max-fidelity-loss, --guard-tries, --no-guards,
+// --no-beautify, --no-blend, --merge, --no-symmetry, --backend and --threads on `cmd`.
 void addSpectrumFlags(CLI::App* cmd, SpectrumFlags& flags);
 
 // The builder options the flags ask for, validated, and the GPU context for --backend gpu (null
